@@ -19,7 +19,8 @@ import time
 
 import numpy as np
 
-from track_env.physics import TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.physics import TrackSystem
 from track_env.physics.indices import max_in
 from track_env.physics.reference import reference_pass
 

@@ -17,7 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from track_env.physics import TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.physics import TrackSystem
 
 VARIANTS: dict[str, dict[str, float]] = {
     "dt/2": {"time_step": 0.5},

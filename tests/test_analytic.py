@@ -18,10 +18,11 @@ import math
 import numpy as np
 import pytest
 
-from track_env.physics import ScenarioConfig, StaticState, TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.physics import ScenarioConfig, StaticState, TrackSystem
 
 P_WHEEL = 70e3
-"""Point / moving load [N] (MODEL.md §5 Hetényi check)."""
+"""Point / moving load [N] (physics/README.md §5 Hetényi check)."""
 
 
 def short_model(cfg: ScenarioConfig, length: float, **numerics: float) -> ScenarioConfig:
@@ -242,9 +243,9 @@ def point_load_deflection(
 def test_hetenyi_value_from_model_inputs() -> None:
     """The continuous reference for 70 kN, 40 MN/m at 0.65 m and CHN60 (closed form only).
 
-    MODEL.md §5 quotes "about 0.8 mm"; Hetényi's formula with these inputs gives 0.702 mm over
-    a rigid foundation. The real track adds the slab on the subgrade (≈ 0.06 mm) and comes
-    to ≈ 0.75 mm.
+    The source notes gave "about 0.8 mm"; Hetényi's formula with these inputs gives 0.702 mm
+    over a rigid foundation (physics/README.md §5). The real track adds the slab on the
+    subgrade (≈ 0.06 mm) and comes to ≈ 0.75 mm.
     """
     system = rigid_foundation()
     beta, w0 = hetenyi(system)
@@ -325,7 +326,7 @@ def test_hetenyi_real_spacing_discrete_support(
         assert w <= exact * (1 + 1e-4), (modes, where)
         # within 3 % of the exact discrete solution at the default mode count, 0.5 % at two
         assert w == pytest.approx(exact, rel=0.03 if modes == 1.0 else 0.005), (modes, where)
-        # magnitude: the continuous value, 0.70 mm (MODEL.md's "about 0.8 mm" is rounded up)
+        # magnitude: the continuous value, 0.70 mm (physics/README.md §5)
         assert w == pytest.approx(w0, rel=0.03), (modes, where)
     # two modes per fastener: the two positions bracket Hetényi
     assert results[2.0, "over"][0] < w0 < results[2.0, "mid"][0]

@@ -9,7 +9,16 @@ from typing import Any
 import pytest
 import yaml
 
-from track_env.io.config_loader import config_dir, from_mapping, list_configs, load_config
+from track_env.io.config_loader import (
+    CONFIG_KINDS,
+    config_dir,
+    config_path,
+    config_summary,
+    from_mapping,
+    list_configs,
+    load_config,
+    load_yaml,
+)
 from track_env.physics.params import (
     ConcreteLayer,
     ConcreteParams,
@@ -96,7 +105,7 @@ def test_values_land_in_dataclasses() -> None:
     assert (tr.fastener.adjustment_min_mm, tr.fastener.adjustment_max_mm) == (-4.0, 26.0)
     assert [ly.name for ly in tr.concrete.layers] == ["supporting_layer", "roadbed_slab"]
     assert isinstance(tr.concrete.layers, tuple)
-    # MODEL.md §3 [D]: equivalent full-track section EI ≈ 1.08e9 N·m², m ≈ 4370 kg/m.
+    # physics/README.md §3 [D]: equivalent full-track section EI ≈ 1.08e9 N·m², m ≈ 4370 kg/m.
     assert tr.concrete.bending_stiffness == pytest.approx(1.08e9, rel=0.02)
     assert tr.concrete.mass_per_length == pytest.approx(4370.0, rel=0.01)
     assert tr.subgrade.reaction_modulus == 1.9e8
@@ -442,3 +451,108 @@ def test_base_cycle(tmp_path: Path) -> None:
     (tmp_path / "b.yaml").write_text("base: a.yaml\n", "utf-8")
     err = load_error(write(tmp_path, {"vehicle": "a.yaml"}))
     assert err.key == "vehicle.base" and "cycle" in err.allowed
+
+
+# --------------------------------------------------------------------------------------------
+# One resolver for every kind, first comment lines, duplicate keys
+# --------------------------------------------------------------------------------------------
+
+
+def test_every_kind_is_listed_and_resolved() -> None:
+    """Every kind has configs; each name resolves to configs/KIND/NAME.yaml."""
+    assert CONFIG_KINDS == (
+        "scenarios", "vehicles", "tracks", "numerics", "longterm", "env", "agents"
+    )  # fmt: skip
+    for kind in CONFIG_KINDS:
+        names = list_configs(kind)
+        assert names, kind
+        for name in names:
+            path = config_path(kind, name)
+            assert path == (config_dir() / kind / f"{name}.yaml").resolve()
+
+
+@pytest.mark.parametrize("kind", CONFIG_KINDS)
+def test_every_config_starts_with_a_one_line_summary(kind: str) -> None:
+    """The first line of every shipped config is a comment that says what it is."""
+    for name in list_configs(kind):
+        path = config_path(kind, name)
+        first = path.read_text(encoding="utf-8").splitlines()[0]
+        assert first.startswith("# "), f"{path}: first line {first!r}"
+        summary = config_summary(path)
+        assert summary == first[2:].strip() and len(summary) > 20, path
+        # one sentence on one line: the next line does not continue it
+        assert summary.endswith((".", ")")), f"{path}: {summary!r} reads as cut off"
+
+
+def test_config_summary_of_a_file_without_comment(tmp_path: Path) -> None:
+    path = tmp_path / "x.yaml"
+    path.write_text("a: 1\n# later comment\n", encoding="utf-8")
+    assert config_summary(path) == "later comment"
+    path.write_text("a: 1\n", encoding="utf-8")
+    assert config_summary(path) == ""
+    assert config_summary(tmp_path / "missing.yaml") == ""
+
+
+def test_config_path_by_path_relative_and_absolute(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "mine.yaml"
+    path.write_text("# mine\n", encoding="utf-8")
+    assert config_path("agents", path) == path.resolve()
+    assert config_path("env", str(path)) == path.resolve()
+    assert config_path("vehicles", "mine.yaml", here=tmp_path) == path.resolve()
+    monkeypatch.chdir(tmp_path)
+    assert config_path("numerics", "mine.yaml") == path.resolve()
+
+
+@pytest.mark.parametrize("kind", ["scenarios", "env", "agents"])
+def test_config_path_unknown_name_lists_the_kind_and_names(kind: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        config_path(kind, "no_such_name")
+    err = info.value
+    assert err.key == "config" and err.value == "no_such_name"
+    assert kind in err.allowed
+    for name in list_configs(kind):
+        assert name in err.allowed
+
+
+def test_config_path_missing_file_and_unknown_kind(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError) as info:
+        config_path("tracks", tmp_path / "gone.yaml", key="track", file="s.yaml")
+    assert info.value.key == "track" and "s.yaml" in str(info.value)
+    assert "crts1_double_block" in info.value.allowed
+    with pytest.raises(ConfigError, match="kind"):
+        config_path("trains", "ice")
+
+
+def test_duplicate_key_is_an_error_naming_file_key_and_lines(tmp_path: Path) -> None:
+    """YAML keeps the last of two equal keys silently; the loader refuses."""
+    text = "# dup\nvehicle: crh380a\ntrack: crts1_double_block\nvehicle: zhai_hs_passenger\n"
+    err = load_error(write(tmp_path, text))
+    msg = str(err)
+    assert err.key == "vehicle" and "scenario.yaml" in msg
+    assert "lines 2 and 4" in msg, msg
+
+
+def test_duplicate_nested_key_is_an_error(tmp_path: Path) -> None:
+    text = (
+        "vehicle: zhai_hs_passenger\ntrack: crts1_double_block\nnumerics: full\n"
+        "settlement:\n  shape: cosine\n  amplitude_mm: 10.0\n  amplitude_mm: 20.0\n"
+    )
+    err = load_error(write(tmp_path, text))
+    assert err.key == "settlement.amplitude_mm" and "lines 6 and 7" in str(err)
+
+
+def test_duplicate_key_in_any_yaml_read(tmp_path: Path) -> None:
+    """load_yaml (used for env and agent configs too) refuses duplicate keys as well."""
+    path = tmp_path / "agent.yaml"
+    path.write_text("a:\n  b: 1\nc: 2\na: 3\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_yaml(path)
+    assert info.value.key == "a" and "lines 1 and 4" in str(info.value)
+    path.write_text("base: &b {x: 1}\nother:\n  <<: *b\n  y: 2\n", encoding="utf-8")
+    assert load_yaml(path) == {"base": {"x": 1}, "other": {"x": 1, "y": 2}}  # merges still work
+    path.write_text("layers:\n  - a: 1\n  - a: 2\n    b: 3\n    a: 4\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_yaml(path)
+    assert info.value.key == "layers[1].a" and "lines 3 and 5" in str(info.value)

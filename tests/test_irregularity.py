@@ -1,4 +1,4 @@
-"""Tests of the random rail-top irregularity (track_env.physics.irregularity, MODEL.md §3)."""
+"""Tests of the random rail-top irregularity (physics/irregularity.py, physics/README.md §3)."""
 
 from __future__ import annotations
 

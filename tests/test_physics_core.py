@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import track_env.physics
-from track_env.physics import SettlementSpec, TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.physics import SettlementSpec, TrackSystem
 from track_env.physics import kernel as K
 from track_env.physics.params import GRAVITY
 from track_env.physics.reference import reference_pass
@@ -26,31 +27,59 @@ def cosine_fast() -> TrackSystem:
     return TrackSystem(load_config("cosine_l20m_a10mm", numerics="fast"))
 
 
-def _accelerations_at_rest(system: TrackSystem, front_x: float):
-    """All accelerations and wheel forces of the dynamic equations at the static state."""
-    m, lay = system.model, system.layout
+def _accelerations_at_rest(system: TrackSystem, front_x: float, carbody_lift: float = 0.0):
+    """All accelerations and wheel forces of the dynamic equations at the static state.
+
+    One kernel step of Δt = 1 s at standstill: v₁ = v₀ + a₀·Δt with v₀ = 0 is a₀ exactly,
+    and the first history row holds the wheel forces of the start state. ``carbody_lift``
+    [m] moves the car body up from the static state before the step.
+    """
+    lay = system.layout
     st = system.static_state(vehicle_front_x=front_x)
-    nf, ns, nr, nb = lay.n_fasteners, lay.n_springs, lay.rail_modes, lay.slab_modes
-    av, ar, ab = np.zeros(10), np.zeros(nr), np.zeros(nb)
-    wheel_force = np.zeros(4)
-    bufs = [np.zeros(n) for n in (nf, nf, nf, nf, ns, ns, ns, ns, nf, ns, ns, nf, ns, nf, ns)]
-    K.accelerations(
-        st.vehicle, np.zeros(10), st.rail_modal, np.zeros(nr), st.slab_modal, np.zeros(nb), 0.0,
-        m.rail_amp, m.slab_amp, m.rail_omega2, m.slab_omega2, m.rail_weight, m.slab_weight,
-        m.rail_fold[0], m.rail_fold[1], m.slab_fold[0], m.slab_fold[1],
-        m.fastener_k, m.fastener_c, m.spring_k, m.spring_c, lay.subgrade_springs_per_bay,
-        lay.length, m.vehicle_mass, m.primary_k, m.primary_c, m.secondary_k, m.secondary_c,
-        m.half_bogie_spacing, m.half_wheelbase, m.hertz_g**1.5,
-        front_x, 0.0, m.wheel_offsets, np.asarray(system.condition.shims),
-        np.asarray(system.condition.settlement), system.irregularity, 0.05,
-        np.zeros(4), False,
-        av, ar, ab,
-        np.zeros(4), np.zeros((4, nr)), np.zeros(4), wheel_force, np.zeros(4),
-        np.zeros(4, dtype=np.bool_),
-        *bufs,
-        np.zeros(2 * (nf + 1), dtype=np.complex128), np.zeros(2 * (ns + 1), dtype=np.complex128),
-    )  # fmt: skip
-    return st, av, ar, ab, wheel_force
+    inputs = system.kernel_inputs(
+        system.condition, front_start=front_x, speed=0.0, time_step=1.0, n_steps=1
+    )
+    xv = st.vehicle.copy()
+    xv[0] -= carbody_lift  # downward positive
+    state = K.State(
+        xv,
+        np.zeros(10),
+        st.rail_modal.copy(),
+        np.zeros(lay.rail_modes),
+        st.slab_modal.copy(),
+        np.zeros(lay.slab_modes),
+    )
+    rec = K.new_records(2, lay.n_fasteners, lay.n_springs)
+    assert K.simulate(state, inputs, rec) >= 1
+    wheel_force = rec.history[0, K.H_FORCE : K.H_FORCE + 4]
+    return st, state.vv, state.vr, state.vb, wheel_force
+
+
+def test_standstill_step_reads_the_accelerations(flat_fast):
+    """The Δt = 1 s reading is not vacuous: a lifted car body falls back at 2·k₂·Δz/m_c."""
+    system = flat_fast
+    front = system.layout.front_wheel_start + 7.3
+    lift = 1e-3
+    _, av, _, _, wheel_force = _accelerations_at_rest(system, front, carbody_lift=lift)
+    m = system.model
+    assert av[0] == pytest.approx(2 * m.secondary_k * lift / m.vehicle_mass[0], rel=1e-3)
+    # the bogies are pulled up by the same springs; the wheels have not moved yet
+    assert av[2] == pytest.approx(-m.secondary_k * lift / m.vehicle_mass[2], rel=1e-3)
+    np.testing.assert_allclose(wheel_force, m.static_wheel_load, rtol=1e-9)
+
+
+def test_kernel_inputs_compile_once_and_are_bundled_by_meaning(flat_fast, cosine_fast):
+    """Passes of different scenarios and presets reuse one compiled kernel (stable types)."""
+    full = TrackSystem(load_config("flat", numerics="full"))
+    for system in (flat_fast, cosine_fast, full):
+        system.run_pass(n_steps=3)
+    flat_fast.run_pass(n_steps=3, moving_loads=(7e4, 7e4, 7e4, 7e4))
+    assert len(K.simulate.signatures) == 1
+    inputs = cosine_fast.kernel_inputs(cosine_fast.condition, front_start=1.0, speed=10.0)
+    assert inputs._fields == ("vehicle", "rail", "slab", "supports", "contact", "motion")
+    assert inputs.rail.omega2.shape == (cosine_fast.layout.rail_modes,)
+    assert inputs.slab.omega2.shape == (cosine_fast.layout.slab_modes,)
+    np.testing.assert_array_equal(inputs.supports.settlement, cosine_fast.condition.settlement)
 
 
 @pytest.mark.parametrize("scenario", ["flat", "cosine_l10m_a20mm"])
@@ -189,7 +218,7 @@ def test_flat_track_pass_has_no_start_up_transient(flat_fast):
     assert ind["wheel_rail_force_min_kN"] > 0.99 * p0
     assert ind["carbody_acceleration_max_ms2"] < 0.01
     assert ind["unsupported_length_m"] == 0.0
-    assert 0.5 < ind["rail_deflection_max_mm"] < 1.2  # MODEL.md §5 magnitude
+    assert 0.5 < ind["rail_deflection_max_mm"] < 1.2  # physics/README.md §5 magnitude
 
 
 def test_pass_is_reproducible_and_indices_are_floats(cosine_fast):
@@ -223,7 +252,7 @@ def test_seeded_irregularity_is_reproducible():
 
 
 def test_short_deep_wave_opens_a_gap_long_shallow_does_not():
-    """Pinned from the model; agrees with MODEL.md §3 (CRTS II study: separation below 15 m)."""
+    """Pinned from the model; agrees with physics/README.md §3 (separation below 15 m)."""
     deep = TrackSystem(load_config("cosine_l10m_a20mm", numerics="fast")).static_state()
     assert deep.gap.max() > 10e-3
     assert np.count_nonzero(deep.gap) * 0.65 > 5.0

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from track_env.baseline import run_baseline
+from track_env.io.config_loader import load_config
 from track_env.io.results import RunFolder
-from track_env.physics import load_config
 from track_env.physics.longterm import LongTermSimulation
 from track_env.physics.params import ConfigError, SettlementModelParams, SoilLayer
 from track_env.physics.settlement import (
@@ -123,7 +123,7 @@ def test_flat_track_meets_the_design_limit_over_100_years():
     *_, (record, state) = sim.run(years=100.0)
     assert record.years == pytest.approx(100.0)
     total = sim.reference_settlement(state)
-    assert 0.5e-3 < total < 15e-3  # post-construction design limit 15 mm [MODEL.md §3]
+    assert 0.5e-3 < total < 15e-3  # post-construction design limit 15 mm [physics/README.md §3]
     # a flat track settles uniformly: the differential profile stays negligible
     assert np.max(np.abs(record.settlement_m)) < 0.05 * total
 

@@ -7,7 +7,7 @@ settlement:
   stress_measure: amplitude      # max − min subgrade contact pressure of a pass [A] (the cyclic part)
   attenuation: boussinesq_rectangles  # each spring loads a B × d_s rectangle of a Boussinesq half-space [S] (Holl); stresses superpose
   load_width: null               # m; null = supporting-layer width (3.4 m)
-  layers:                        # top down; thicknesses [A] (Chinese HSR subgrade, MODEL.md §4)
+  layers:                        # top down; thicknesses [A] (Chinese HSR subgrade, physics/README.md §4)
     - name: surface layer (graded crushed stone)
       thickness: 0.4             # m [A]
       a: 0.64                    # % [S] Li & Selig ML (a granular layer has no published set) [A]
@@ -35,7 +35,7 @@ traffic:
   load_cycles_per_vehicle: 2     # [A] one subgrade pressure pulse per bogie (the stiff slab merges the two axles)
   days_per_year: 365
 loop:
-  threshold_mm: 0.1              # mm, largest settlement increment per iteration [A] (MODEL.md §1: 0.1–0.2)
+  threshold_mm: 0.1              # mm, largest settlement increment per iteration [A] (physics/README.md §1: 0.1–0.2)
   min_passes: 1.0e-12            # vehicle passes per iteration, lower bound. Fractional on purpose: with b ≈ 0.1 even 1e-4 passes gives 4× the threshold under a gap edge, so resolving the first cycles needs ΔN ≪ 1 (a numerical device; the final state is unchanged)
   max_passes: 7.0e+5             # vehicle passes per iteration, upper bound (≈ 1 year)
   horizon_years: 30              # years [A]

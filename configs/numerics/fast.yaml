@@ -1,8 +1,8 @@
-# Fast numerics for tests and quick looks: a model just long enough for the scenario, a larger
-# time step and 0.7 rail modes per fastener (the most that is stable at 2e-4 s). All [A].
+# Fast numerics for tests and quick looks: a just-long-enough model, 2e-4 s steps, 0.7 rail modes per fastener.
+# The mode count is the most that is stable at 2e-4 s. All [A].
 name: fast
 time_step: 2.0e-4                # s [A] (2 × the [S] 1e-4 s); stable with the mode count below (ω·Δt ≈ 1.84 < 1.9)
-rail_modes_per_fastener: 0.7     # rail modes per fastener [A]: 0.5 (VTCD code) is ~10 % too stiff (MODEL.md §3); 0.7 is within 2 % of full (scripts/benchmark_pass.py)
+rail_modes_per_fastener: 0.7     # rail modes per fastener [A]: 0.5 (VTCD code) is ~10 % too stiff (physics/README.md §3); 0.7 is within 2 % of full (scripts/benchmark_pass.py)
 slab_modes_per_metre: 0.5        # 1/m, concrete-layer modes per metre of beam [A]
 subgrade_springs_per_bay: 1      # subgrade springs per fastener bay (integer) [A]
 track_length: null               # m; null = just long enough for margins, run-in and window [A]

@@ -1,4 +1,4 @@
-# CRTS I double-block ballastless track on an earth subgrade (MODEL.md §3).
+# CRTS I double-block ballastless track on an earth subgrade (physics/README.md §3).
 # Rail and fastener values are per rail; concrete layers and subgrade are full track width (the
 # one-rail model takes half of EI, m, k_s, c_s). Marks: [S] public source, [D] derived,
 # [A] our assumption. Write exponents with a dot and a sign (4.0e+7): PyYAML reads 4.0e7 as text.

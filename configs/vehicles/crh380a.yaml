@@ -1,5 +1,5 @@
 # CRH380A-type EMU car, full vehicle (four axles), vertical 10-DOF model, linearised suspension.
-# Source of every value [S]: a public MATLAB parameter file of a CRH380A-type set (MODEL.md §2).
+# Source of every value [S]: a public MATLAB parameter file of a CRH380A-type set (physics/README.md §2).
 # The simulation uses the half-vehicle on one rail. Write exponents with a
 # dot and a sign (1.176e+6): PyYAML reads 1.176e6 as text.
 name: crh380a

@@ -1,6 +1,6 @@
 # Zhai's high-speed passenger car, full vehicle (four axles), vertical 10-DOF model.
 # Source of every value [S]: Zhai, "Vehicle–Track Coupled Dynamics", appendix, as transcribed in
-# the public code 2099193635/VTCM_simulation, configs/standard/vehicle_params.yaml (MODEL.md §2).
+# the public code 2099193635/VTCM_simulation, configs/standard/vehicle_params.yaml (physics/README.md §2).
 # The simulation uses the half-vehicle on one rail: half the masses and
 # inertias, the springs of one side. Write exponents with a dot and a sign (4.0e+7): PyYAML
 # reads 4.0e7 as text.

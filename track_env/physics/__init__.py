@@ -1,13 +1,11 @@
 """Physics core: vehicle–ballastless track–subgrade coupled dynamics, standalone.
 
-Never imports gymnasium, stable-baselines3 or matplotlib (a test enforces it); YAML is only
-read by :func:`load_config`, which defers to :mod:`track_env.io.config_loader`.
+Imports numpy, scipy and numba only: never gymnasium, stable-baselines3, torch, matplotlib or
+yaml (``tests/test_layers.py`` enforces it). Scenario files are read by the I/O layer:
+``from track_env.io.config_loader import load_config`` (or ``from track_env import load_config``).
 """
 
 from __future__ import annotations
-
-from pathlib import Path
-from typing import TYPE_CHECKING
 
 from track_env.physics.params import (
     ConcreteLayer,
@@ -26,25 +24,6 @@ from track_env.physics.params import (
 from track_env.physics.static import StaticState
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 
-if TYPE_CHECKING:
-    pass
-
-
-def load_config(name_or_path: str | Path, *, numerics: str | None = None) -> ScenarioConfig:
-    """Load a scenario by name (``configs/scenarios/NAME.yaml``) or by path.
-
-    Args:
-        name_or_path: scenario name or YAML file path.
-        numerics: optional numerics preset name (``full``, ``fast``) replacing the scenario's.
-
-    Raises:
-        ConfigError: naming the file, key, value and allowed range of any bad input.
-    """
-    from track_env.io.config_loader import load_config as _load  # noqa: PLC0415
-
-    return _load(name_or_path, numerics=numerics)
-
-
 __all__ = [
     "ConcreteLayer",
     "ConcreteParams",
@@ -62,5 +41,4 @@ __all__ = [
     "TrackParams",
     "TrackSystem",
     "VehicleParams",
-    "load_config",
 ]

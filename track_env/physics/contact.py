@@ -3,7 +3,7 @@
 p = (δz / G)^{3/2} for δz > 0 and p = 0 otherwise, with the compression
 δz = z_w − z_r(x_w) − η(x_w) (downward positive: wheel lower than the rail top compresses the
 contact; η > 0 is a dip in the rail top). G = 3.86·R^−0.115 × 10⁻⁸ m/N^{2/3} for a worn tread
-(Zhai, *Vehicle–Track Coupled Dynamics*; MODEL.md §2).
+(Zhai, *Vehicle–Track Coupled Dynamics*; physics/README.md §2).
 """
 
 from __future__ import annotations

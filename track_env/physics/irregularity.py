@@ -1,4 +1,4 @@
-"""Random vertical rail-top irregularity η(x) from a track spectrum (MODEL.md §3, optional).
+"""Random vertical rail-top irregularity η(x) from a track spectrum (physics/README.md §3).
 
 η(x) is in metres, **downward positive**: η > 0 is a dip in the rail top (the convention of
 :mod:`track_env.physics.contact`). It is a sample of a stationary Gaussian process with a
@@ -60,13 +60,13 @@ _GER_A_V = 4.032e-7
 
 
 def psd_chinese_hsr(f: ArrayLike) -> np.ndarray:
-    """Chinese high-speed ballastless-track spectrum, vertical profile (MODEL.md §3).
+    """Chinese high-speed ballastless-track spectrum, vertical profile (physics/README.md §3).
 
     S(f) = A/fⁿ, piecewise in f: f < 0.0187: A 1.0544e-5, n 3.3891; 0.0187 ≤ f < 0.0474:
     A 3.5588e-3, n 1.9271; 0.0474 ≤ f < 0.1533: A 1.9784e-2, n 1.3643; f ≥ 0.1533:
     A 3.9488e-4, n 3.4516.
 
-    Source: coefficients as used in public vehicle–track simulation code (MODEL.md mark [S]);
+    Source: coefficients as used in public vehicle–track simulation code ([S], physics/README.md);
     they have **not** been checked against the standard TB/T 3352-2014 itself. The pieces
     join to within 0.4 % at the breakpoints (see the comment at ``_CHN_A``).
 

@@ -17,9 +17,18 @@ Equations (downward positive; F_p compression of the fastener pad; F_s subgrade 
   p_j = ((z_wj − z_r(x_wj) − η(x_wj)) / G)^{3/2}, 0 on lift-off
 Zhai's explicit two-step scheme (ψ = φ = 0.5) advances all DOFs; its first step drops the
 A_{n−1} terms.
+
+Interface: :func:`simulate` ``(state, inputs, records) -> rows``. The constant inputs come
+bundled by meaning in named tuples (:class:`Vehicle`, two :class:`Beam`, :class:`Supports`,
+:class:`Contact`, :class:`Motion`, together :class:`Inputs`), the DOFs in :class:`State`
+and the outputs in :class:`Records`; ``TrackSystem.kernel_inputs`` fills the inputs.
+A pass of 0.0 m/s and Δt = 1 s run for one step leaves the accelerations of the start state
+in the velocities (v₁ = v₀ + a₀·Δt with v₀ = 0), which is how the tests read them.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -40,6 +49,124 @@ N_HISTORY = 16
 
 # Wheel extremes (rows of ``wheel_extremes``)
 E_FORCE_MAX, E_FORCE_MIN = 0, 1
+
+
+# --- kernel inputs, bundled by meaning (numba-compatible named tuples) ---------------------
+# Each list of fields exists once, here; ``TrackSystem.kernel_inputs`` fills them. Scalars
+# must be Python floats/ints/bools of the annotated type so that every pass reuses one
+# compiled specialisation.
+
+
+class Vehicle(NamedTuple):
+    """Half vehicle: ten generalised masses, suspensions, wheelset offsets (SI)."""
+
+    mass: np.ndarray  # 10 generalised masses, DOF order of model.py [kg, kg·m²]
+    primary_k: float  # primary suspension, one wheelset [N/m]
+    primary_c: float  # [N·s/m]
+    secondary_k: float  # secondary suspension, one bogie [N/m]
+    secondary_c: float  # [N·s/m]
+    half_bogie_spacing: float  # l_c [m]
+    half_wheelbase: float  # l_t [m]
+    offsets: np.ndarray  # 4 wheelset offsets from the car centre, forward positive [m]
+
+
+class Beam(NamedTuple):
+    """One simply supported modal beam (rail, or half of the concrete layer)."""
+
+    length: float  # l [m]
+    amp: float  # modal amplitude sqrt(2/(m l)) [kg^-1/2 m^-1/2]
+    omega2: np.ndarray  # modal stiffness ω_k² [rad²/s²]
+    weight: np.ndarray  # modal self-weight load C_k
+    fold_index: np.ndarray  # int64: grid mode each mode folds onto (model.fold_modes)
+    fold_sign: np.ndarray  # ±1 or 0 for each mode
+
+
+class Supports(NamedTuple):
+    """Fasteners (one per rail seat) and subgrade springs (per bay) with the track condition."""
+
+    fastener_k: float  # pad stiffness [N/m]
+    fastener_c: float  # pad damping [N·s/m]
+    spring_k: float  # subgrade spring stiffness [N/m]
+    spring_c: float  # subgrade spring damping [N·s/m]
+    springs_per_bay: int  # subgrade springs per fastener bay
+    shims: np.ndarray  # fastener shim at each fastener [m], positive lifts the rail
+    settlement: np.ndarray  # subgrade surface settlement at each spring [m], downward positive
+
+
+class Contact(NamedTuple):
+    """Wheel–rail contact: Hertz constant, rail irregularity, or prescribed moving loads."""
+
+    hertz_g15: float  # G^{3/2} of p = (δ/G)^{3/2} [m^{3/2}/N]
+    eta: np.ndarray  # rail-top irregularity sampled from x = 0 [m], downward positive
+    eta_dx: float  # its sampling step [m]
+    moving_loads: np.ndarray  # 4 constant wheel forces [N], used if use_moving_loads
+    use_moving_loads: bool  # replace the vehicle by moving loads (validation runs)
+
+
+class Motion(NamedTuple):
+    """Time stepping and recording of one pass."""
+
+    x_front0: float  # front wheelset position at t = 0 [m]
+    speed: float  # constant vehicle speed [m/s]
+    dt: float  # time step [s]
+    n_steps: int  # number of Zhai steps
+    record_every: int  # history row every this many steps
+    window_start: float  # evaluation window for wheel and car-body extremes [m]
+    window_end: float  # [m]
+
+
+class Inputs(NamedTuple):
+    """Everything constant during one pass."""
+
+    vehicle: Vehicle
+    rail: Beam
+    slab: Beam
+    supports: Supports
+    contact: Contact
+    motion: Motion
+
+
+class State(NamedTuple):
+    """Displacements and velocities of all DOFs (advanced in place by :func:`simulate`)."""
+
+    xv: np.ndarray  # vehicle DOFs [m, rad]
+    vv: np.ndarray  # their velocities
+    qr: np.ndarray  # rail modal coordinates
+    vr: np.ndarray
+    qb: np.ndarray  # slab modal coordinates
+    vb: np.ndarray
+
+
+class Records(NamedTuple):
+    """Outputs of one pass, filled in place (see :func:`new_records` for the start values)."""
+
+    history: np.ndarray  # (rows, N_HISTORY), channels H_*
+    wheel_extremes: np.ndarray  # (2, 4): rows E_FORCE_MAX, E_FORCE_MIN [N]
+    carbody_acc_max: np.ndarray  # (1,) largest |car-body acceleration| [m/s²]
+    fastener_max: np.ndarray  # envelopes along the track over the whole pass [N]
+    spring_max: np.ndarray  # [N]
+    spring_min: np.ndarray  # [N]
+    compression_min: np.ndarray  # smallest slab-minus-settlement at each spring [m]
+    rail_max: np.ndarray  # largest rail displacement at each fastener [m]
+    slab_max: np.ndarray  # largest slab displacement at each spring [m]
+
+
+def new_records(n_rows: int, n_fasteners: int, n_springs: int) -> Records:
+    """:class:`Records` ready for :func:`simulate` (maxima at −inf, minima at +inf)."""
+    extremes = np.empty((2, 4))
+    extremes[E_FORCE_MAX] = -np.inf
+    extremes[E_FORCE_MIN] = np.inf
+    return Records(
+        history=np.zeros((n_rows, N_HISTORY)),
+        wheel_extremes=extremes,
+        carbody_acc_max=np.zeros(1),
+        fastener_max=np.full(n_fasteners, -np.inf),
+        spring_max=np.full(n_springs, -np.inf),
+        spring_min=np.full(n_springs, np.inf),
+        compression_min=np.full(n_springs, np.inf),
+        rail_max=np.full(n_fasteners, -np.inf),
+        slab_max=np.full(n_springs, -np.inf),
+    )
 
 
 @numba.njit(cache=True)
@@ -128,114 +255,51 @@ def _four_wheel_sines(x, length, out, q, dots):
     dots[0], dots[1], dots[2], dots[3] = d0, d1, d2, d3
 
 
+# --- the equations of motion, in steps -----------------------------------------------------
+# The helpers take plain arrays and scalars. A tuple argument makes numba increment and
+# decrement the reference count of every array inside it on each call: passing the bundles
+# down into the loop cost 8-25 % per pass. ``simulate`` unpacks them once, before the loop.
+
+
 @numba.njit(cache=True)
-def accelerations(
-    xv,
-    vv,
-    qr,
-    vr,
-    qb,
-    vb,
-    t,
-    # constants
-    rail_amp,
-    slab_amp,
-    rail_w2,
-    slab_w2,
-    rail_c,
-    slab_c,
-    rail_idx,
-    rail_sgn,
-    slab_idx,
-    slab_sgn,
-    k_p,
-    c_p,
-    k_s,
-    c_s,
-    n_sub,
-    length,
-    mass,
-    kp1,
-    cp1,
-    ks2,
-    cs2,
-    lc,
-    lt,
-    hertz_g_15,
-    x_front0,
-    speed,
-    offsets,
-    shims,
-    settlement,
-    eta,
-    eta_dx,
-    moving_loads,
-    use_moving_loads,
-    # outputs
-    av,
-    ar,
-    ab,
-    # work buffers (also read back by the caller)
-    wheel_x,
-    wheel_sin,
-    wheel_zr,
-    wheel_force,
-    wheel_load,
-    wheel_inside,
-    g1,
-    g2,
-    rz,
-    rv,
-    g3,
-    g4,
-    bz,
-    bv,
-    fp,
-    fs,
-    gs,
-    qf,
-    qg,
-    zf,
-    zs,
-    buf_f,
-    buf_s,
-):  # noqa: D417  (many arrays; see module docstring)
-    """Accelerations of all DOFs at (X, V, t); fills the force buffers as a by-product."""
-    n_f = rz.shape[0]
-    n_s = bz.shape[0]
-    nm_r = qr.shape[0]
-    nm_b = qb.shape[0]
-    # --- wheel–rail contact -------------------------------------------------------------
+def _wheel_forces(t, motion, offsets, length, amp, xv, qr, eta, eta_dx, hertz_g15, loads,
+                  use_loads, wheel_x, inside, wheel_sin, wheel_zr, force, load):  # fmt: skip
+    """Wheel positions, rail mode shapes under them and Hertz forces p_j (or moving loads).
+
+    ``load`` receives p_j · rail amplitude, the wheel's modal load factor.
+    """
     for j in range(4):
-        wheel_x[j] = x_front0 + (offsets[j] - offsets[0]) + speed * t
-        wheel_inside[j] = 0.0 < wheel_x[j] < length
+        wheel_x[j] = motion.x_front0 + (offsets[j] - offsets[0]) + motion.speed * t
+        inside[j] = 0.0 < wheel_x[j] < length
     _four_wheel_sines(wheel_x, length, wheel_sin, qr, wheel_zr)
     for j in range(4):
         p = 0.0
-        if wheel_inside[j]:
-            if use_moving_loads:
-                p = moving_loads[j]
+        if inside[j]:
+            if use_loads:
+                p = loads[j]
             else:
-                delta = xv[6 + j] - wheel_zr[j] * rail_amp - _interp(wheel_x[j], eta, eta_dx)
+                delta = xv[6 + j] - wheel_zr[j] * amp - _interp(wheel_x[j], eta, eta_dx)
                 if delta > 0.0:
-                    p = delta * np.sqrt(delta) / hertz_g_15
-        wheel_force[j] = p
-        wheel_load[j] = p * rail_amp
-    # --- modal sums at the supports (DST) -----------------------------------------------
-    _fold(qr, rail_idx, rail_sgn, g1)
-    _fold(vr, rail_idx, rail_sgn, g2)
-    _dst_pair(g1, g2, buf_f, rz, rv)
-    _fold(qb, slab_idx, slab_sgn, g3)
-    _fold(vb, slab_idx, slab_sgn, g4)
-    _dst_pair(g3, g4, buf_s, bz, bv)
-    for i in range(n_f):
-        rz[i] *= rail_amp
-        rv[i] *= rail_amp
-    for j in range(n_s):
-        bz[j] *= slab_amp
-        bv[j] *= slab_amp
-    # --- support forces -----------------------------------------------------------------
-    for j in range(n_s):
+                    p = delta * np.sqrt(delta) / hertz_g15
+        force[j] = p
+        load[j] = p * amp
+
+
+@numba.njit(cache=True)
+def _at_supports(q, v, fold_index, fold_sign, amp, fold_q, fold_v, buf, z, zdot):
+    """Displacement ``z`` and velocity ``zdot`` of a beam on its support grid (one DST pair)."""
+    _fold(q, fold_index, fold_sign, fold_q)
+    _fold(v, fold_index, fold_sign, fold_v)
+    _dst_pair(fold_q, fold_v, buf, z, zdot)
+    for i in range(z.shape[0]):
+        z[i] *= amp
+        zdot[i] *= amp
+
+
+@numba.njit(cache=True)
+def _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs):
+    """Subgrade reactions F_s (no tension), fastener forces F_p and net slab loads ``gs``."""
+    for j in range(bz.shape[0]):
         d = bz[j] - settlement[j]
         f = 0.0
         if d > 0.0:
@@ -244,12 +308,16 @@ def accelerations(
                 f = 0.0  # the subgrade damper must not pull
         fs[j] = f
         gs[j] = -f
-    for i in range(n_f):
+    for i in range(rz.shape[0]):
         js = (i + 1) * n_sub - 1
         f = k_p * (rz[i] - bz[js] + shims[i]) + c_p * (rv[i] - bv[js])
         fp[i] = f
         gs[js] += f
-    # --- back to modal forces -----------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _modal_forces(n_sub, fp, gs, buf_f, buf_s, qf, qg, zf, zs):
+    """Fastener forces and slab loads back to modal forces (DSTs into ``qf`` and ``qg``)."""
     if n_sub == 1:
         _dst_pair(fp, gs, buf_f, qf, qg)
     else:
@@ -257,23 +325,40 @@ def accelerations(
         zs[:] = 0.0
         _dst_pair(fp, zf, buf_f, qf, zf)
         _dst_pair(gs, zs, buf_s, qg, zs)
+
+
+@numba.njit(cache=True)
+def _rail_accelerations(q, omega2, weight, amp, fold_index, fold_sign, qf, wheel_load,
+                        wheel_sin, out):  # fmt: skip
+    """q̈_rk = −ω_rk² q_rk + C_rk − Σ_i F_pi Y_rk(x_i) + Σ_j p_j Y_rk(x_wj)."""
     p0, p1, p2, p3 = wheel_load[0], wheel_load[1], wheel_load[2], wheel_load[3]
-    for k in range(nm_r):
-        ar[k] = (
-            -rail_w2[k] * qr[k]
-            + rail_c[k]
-            - rail_amp * rail_sgn[k] * qf[rail_idx[k]]
+    for k in range(q.shape[0]):
+        out[k] = (
+            -omega2[k] * q[k]
+            + weight[k]
+            - amp * fold_sign[k] * qf[fold_index[k]]
             + p0 * wheel_sin[0, k]
             + p1 * wheel_sin[1, k]
             + p2 * wheel_sin[2, k]
             + p3 * wheel_sin[3, k]
         )
-    for k in range(nm_b):
-        ab[k] = -slab_w2[k] * qb[k] + slab_c[k] + slab_amp * slab_sgn[k] * qg[slab_idx[k]]
-    # --- vehicle ------------------------------------------------------------------------
-    if use_moving_loads:
-        av[:] = 0.0
-        return
+
+
+@numba.njit(cache=True)
+def _slab_accelerations(q, omega2, weight, amp, fold_index, fold_sign, qg, out):
+    """q̈_bk = −ω_bk² q_bk + C_bk + Σ_i F_pi Y_bk(x_i) − Σ_j F_sj Y_bk(x_j)."""
+    for k in range(q.shape[0]):
+        out[k] = -omega2[k] * q[k] + weight[k] + amp * fold_sign[k] * qg[fold_index[k]]
+
+
+@numba.njit(cache=True)
+def _vehicle_accelerations(xv, vv, mass, susp, wheel_force, av):
+    """Car body, bogies and wheelsets: gravity, suspensions and the wheel–rail forces.
+
+    ``susp`` = (k_1, c_1, k_2, c_2, l_c, l_t): primary and secondary suspension [N/m, N·s/m],
+    half bogie spacing and half wheelbase [m].
+    """
+    kp1, cp1, ks2, cs2, lc, lt = susp
     fz_c = mass[0] * GRAVITY
     m_c = 0.0
     for i in range(2):
@@ -284,9 +369,9 @@ def accelerations(
         m_c -= a_i * f2
         fz_t = mass[zt] * GRAVITY + f2
         m_t = 0.0
-        for w in range(2):
-            b_w = lt if w == 0 else -lt
-            jw = 2 * i + w
+        for k in range(2):
+            b_w = lt if k == 0 else -lt
+            jw = 2 * i + k
             f1 = kp1 * (xv[zt] + b_w * xv[bt] - xv[6 + jw]) + cp1 * (
                 vv[zt] + b_w * vv[bt] - vv[6 + jw]
             )
@@ -311,107 +396,124 @@ def _zhai(x, v, a, a_prev, dt, first):
             v[i] += ((1.0 + PHI) * a[i] - PHI * a_prev[i]) * dt
 
 
-@numba.njit(cache=True)
-def simulate(
-    xv,
-    vv,
-    qr,
-    vr,
-    qb,
-    vb,
-    rail_amp,
-    slab_amp,
-    rail_w2,
-    slab_w2,
-    rail_c,
-    slab_c,
-    rail_idx,
-    rail_sgn,
-    slab_idx,
-    slab_sgn,
-    k_p,
-    c_p,
-    k_s,
-    c_s,
-    n_sub,
-    length,
-    mass,
-    kp1,
-    cp1,
-    ks2,
-    cs2,
-    lc,
-    lt,
-    hertz_g,
-    x_front0,
-    speed,
-    offsets,
-    shims,
-    settlement,
-    eta,
-    eta_dx,
-    moving_loads,
-    use_moving_loads,
-    dt,
-    n_steps,
-    record_every,
-    window_start,
-    window_end,
-    history,
-    wheel_extremes,
-    carbody_acc_max,
-    env_fastener_max,
-    env_spring_max,
-    env_spring_min,
-    env_compression_min,
-    env_rail_max,
-    env_slab_max,
-):  # noqa: D417
-    """Run ``n_steps`` Zhai steps from the given state (modified in place), recording results.
+# --- recording -------------------------------------------------------------------------------
 
-    Records every ``record_every`` steps into ``history`` (rows; channels H_*), the wheel-force
-    extremes of each wheelset while it is inside [window_start, window_end], the largest
-    car-body acceleration (centre and above both bogies) while either bogie centre is inside
-    the window, and envelopes along the track over the whole pass.
+
+@numba.njit(cache=True)
+def _record_extremes(t, motion, car_centre0, lc, wheel_x, force, av, extremes, acc_max):
+    """Wheel-force extremes and car-body acceleration while inside the evaluation window."""
+    w0, w1 = motion.window_start, motion.window_end
+    for j in range(4):
+        if w0 <= wheel_x[j] <= w1:
+            p = force[j]
+            if p > extremes[E_FORCE_MAX, j]:
+                extremes[E_FORCE_MAX, j] = p
+            if p < extremes[E_FORCE_MIN, j]:
+                extremes[E_FORCE_MIN, j] = p
+    xc = car_centre0 + motion.speed * t
+    if w0 - lc <= xc <= w1 + lc:  # either bogie inside the window
+        for a_off in (0.0, lc, -lc):
+            acc = abs(av[0] + a_off * av[1])
+            if acc > acc_max[0]:
+                acc_max[0] = acc
+
+
+@numba.njit(cache=True)
+def _envelope_max(values, env):
+    for i in range(values.shape[0]):
+        if values[i] > env[i]:
+            env[i] = values[i]
+
+
+@numba.njit(cache=True)
+def _envelope_min(values, env):
+    for i in range(values.shape[0]):
+        if values[i] < env[i]:
+            env[i] = values[i]
+
+
+@numba.njit(cache=True)
+def _compression_min(bz, settlement, env):
+    for j in range(bz.shape[0]):
+        d = bz[j] - settlement[j]
+        if d < env[j]:
+            env[j] = d
+
+
+@numba.njit(cache=True)
+def _record_row(h, t, wheel_x, force, inside, wheel_zr, av, qb, length, amps, slab_sin):
+    """One history row (channels H_*); ``amps`` = (rail amp, slab amp)."""
+    h[H_TIME] = t
+    h[H_XFRONT] = wheel_x[0]
+    h[H_CARBODY_ACC] = av[0]
+    h[H_CARBODY_PITCH_ACC] = av[1]
+    for j in range(4):
+        h[H_FORCE + j] = force[j]
+        zr = 0.0
+        zb = 0.0
+        if inside[j]:
+            zr = wheel_zr[j]  # already summed for the contact at this state
+            _wheel_sines(wheel_x[j], length, slab_sin)
+            for k in range(qb.shape[0]):
+                zb += qb[k] * slab_sin[k]
+        h[H_RAIL + j] = zr * amps[0]
+        h[H_SLAB + j] = zb * amps[1]
+
+
+# --- the pass ----------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def simulate(state, inputs, rec):
+    """Run ``inputs.motion.n_steps`` Zhai steps from ``state`` (modified in place).
+
+    Args:
+        state: a :class:`State`, advanced in place.
+        inputs: an :class:`Inputs`.
+        rec: a :class:`Records` (see :func:`new_records`), filled in place: every
+            ``record_every`` steps a row of ``history`` (channels H_*); the wheel-force
+            extremes of each wheelset while it is inside the evaluation window; the largest
+            car-body acceleration (centre and above both bogies) while either bogie centre
+            is inside the window; envelopes along the track over the whole pass.
+
+    Returns:
+        The number of history rows written.
     """
-    n_f = env_fastener_max.shape[0]
-    n_s = env_spring_max.shape[0]
-    nm_r = qr.shape[0]
-    nm_b = qb.shape[0]
-    av = np.zeros(10)
-    ar = np.zeros(nm_r)
-    ab = np.zeros(nm_b)
-    avp = np.zeros(10)
-    arp = np.zeros(nm_r)
-    abp = np.zeros(nm_b)
-    wheel_x = np.zeros(4)
-    wheel_sin = np.zeros((4, nm_r))
-    wheel_force = np.zeros(4)
-    wheel_load = np.zeros(4)
-    wheel_zr = np.zeros(4)
-    hertz_g_15 = hertz_g**1.5
+    # by name, never by position: a reordered field must not shift the others
+    xv, vv, qr, vr, qb, vb = state.xv, state.vv, state.qr, state.vr, state.qb, state.vb
+    veh, rail, slab, sup = inputs.vehicle, inputs.rail, inputs.slab, inputs.supports
+    con, motion = inputs.contact, inputs.motion
+    mass, offsets = veh.mass, veh.offsets
+    susp = (veh.primary_k, veh.primary_c, veh.secondary_k, veh.secondary_c,
+            veh.half_bogie_spacing, veh.half_wheelbase)  # fmt: skip
+    length, amps = rail.length, (rail.amp, slab.amp)
+    r_w2, r_c, r_idx, r_sgn = rail.omega2, rail.weight, rail.fold_index, rail.fold_sign
+    b_w2, b_c, b_idx, b_sgn = slab.omega2, slab.weight, slab.fold_index, slab.fold_sign
+    k_p, c_p, k_s, c_s = sup.fastener_k, sup.fastener_c, sup.spring_k, sup.spring_c
+    n_sub, shims, settlement = sup.springs_per_bay, sup.shims, sup.settlement
+    eta, eta_dx, g15 = con.eta, con.eta_dx, con.hertz_g15
+    loads, use_loads = con.moving_loads, con.use_moving_loads
+    history, extremes, acc_max = rec.history, rec.wheel_extremes, rec.carbody_acc_max
+    n_f, n_s, nm_r, nm_b = shims.shape[0], settlement.shape[0], qr.shape[0], qb.shape[0]
+    # accelerations (A_n) and those of the step before (A_{n-1})
+    av, ar, ab = np.zeros(10), np.zeros(nm_r), np.zeros(nm_b)
+    avp, arp, abp = np.zeros(10), np.zeros(nm_r), np.zeros(nm_b)
+    # wheels
+    wheel_x, wheel_sin, wheel_zr = np.zeros(4), np.zeros((4, nm_r)), np.zeros(4)
+    wheel_force, wheel_load = np.zeros(4), np.zeros(4)
     wheel_inside = np.zeros(4, dtype=np.bool_)
-    g1 = np.zeros(n_f)
-    g2 = np.zeros(n_f)
-    rz = np.zeros(n_f)
-    rv = np.zeros(n_f)
-    g3 = np.zeros(n_s)
-    g4 = np.zeros(n_s)
-    bz = np.zeros(n_s)
-    bv = np.zeros(n_s)
-    fp = np.zeros(n_f)
-    fs = np.zeros(n_s)
-    gs = np.zeros(n_s)
-    qf = np.zeros(n_f)
-    qg = np.zeros(n_s)
-    zf = np.zeros(n_f)
-    zs = np.zeros(n_s)
+    # supports: folded modal vectors, displacements/velocities, forces, modal forces
+    g1, g2, rz, rv = np.zeros(n_f), np.zeros(n_f), np.zeros(n_f), np.zeros(n_f)
+    g3, g4, bz, bv = np.zeros(n_s), np.zeros(n_s), np.zeros(n_s), np.zeros(n_s)
+    fp, qf, zf = np.zeros(n_f), np.zeros(n_f), np.zeros(n_f)
+    fs, gs, qg, zs = np.zeros(n_s), np.zeros(n_s), np.zeros(n_s), np.zeros(n_s)
     buf_f = np.zeros(2 * (n_f + 1), dtype=np.complex128)
     buf_s = np.zeros(2 * (n_s + 1), dtype=np.complex128)
     slab_sin = np.zeros(nm_b)
-    car_centre0 = x_front0 - offsets[0]
+    dt = motion.dt
+    car_centre0 = motion.x_front0 - offsets[0]
     n_rec = 0
-    for step in range(n_steps + 1):
+    for step in range(motion.n_steps + 1):
         t = step * dt
         if step > 0:
             # av/ar/ab hold A_{n-1}, avp/arp/abp A_{n-2} (unused on the first step)
@@ -422,119 +524,31 @@ def simulate(
             avp[:] = av
             arp[:] = ar
             abp[:] = ab
-        accelerations(
-            xv,
-            vv,
-            qr,
-            vr,
-            qb,
-            vb,
-            t,
-            rail_amp,
-            slab_amp,
-            rail_w2,
-            slab_w2,
-            rail_c,
-            slab_c,
-            rail_idx,
-            rail_sgn,
-            slab_idx,
-            slab_sgn,
-            k_p,
-            c_p,
-            k_s,
-            c_s,
-            n_sub,
-            length,
-            mass,
-            kp1,
-            cp1,
-            ks2,
-            cs2,
-            lc,
-            lt,
-            hertz_g_15,
-            x_front0,
-            speed,
-            offsets,
-            shims,
-            settlement,
-            eta,
-            eta_dx,
-            moving_loads,
-            use_moving_loads,
-            av,
-            ar,
-            ab,
-            wheel_x,
-            wheel_sin,
-            wheel_zr,
-            wheel_force,
-            wheel_load,
-            wheel_inside,
-            g1,
-            g2,
-            rz,
-            rv,
-            g3,
-            g4,
-            bz,
-            bv,
-            fp,
-            fs,
-            gs,
-            qf,
-            qg,
-            zf,
-            zs,
-            buf_f,
-            buf_s,
-        )
-        # --- record -----------------------------------------------------------------------
-        for j in range(4):
-            if window_start <= wheel_x[j] <= window_end:
-                p = wheel_force[j]
-                if p > wheel_extremes[E_FORCE_MAX, j]:
-                    wheel_extremes[E_FORCE_MAX, j] = p
-                if p < wheel_extremes[E_FORCE_MIN, j]:
-                    wheel_extremes[E_FORCE_MIN, j] = p
-        xc = car_centre0 + speed * t
-        if window_start - lc <= xc <= window_end + lc:  # either bogie inside the window
-            for a_off in (0.0, lc, -lc):
-                acc = abs(av[0] + a_off * av[1])
-                if acc > carbody_acc_max[0]:
-                    carbody_acc_max[0] = acc
-        for i in range(n_f):
-            if fp[i] > env_fastener_max[i]:
-                env_fastener_max[i] = fp[i]
-            if rz[i] > env_rail_max[i]:
-                env_rail_max[i] = rz[i]
-        for j in range(n_s):
-            if fs[j] > env_spring_max[j]:
-                env_spring_max[j] = fs[j]
-            if fs[j] < env_spring_min[j]:
-                env_spring_min[j] = fs[j]
-            d = bz[j] - settlement[j]
-            if d < env_compression_min[j]:
-                env_compression_min[j] = d
-            if bz[j] > env_slab_max[j]:
-                env_slab_max[j] = bz[j]
-        if step % record_every == 0 and n_rec < history.shape[0]:
-            h = history[n_rec]
-            h[H_TIME] = t
-            h[H_XFRONT] = wheel_x[0]
-            h[H_CARBODY_ACC] = av[0]
-            h[H_CARBODY_PITCH_ACC] = av[1]
-            for j in range(4):
-                h[H_FORCE + j] = wheel_force[j]
-                zr = 0.0
-                zb = 0.0
-                if wheel_inside[j]:
-                    zr = wheel_zr[j]  # already summed for the contact at this state
-                    _wheel_sines(wheel_x[j], length, slab_sin)
-                    for k in range(nm_b):
-                        zb += qb[k] * slab_sin[k]
-                h[H_RAIL + j] = zr * rail_amp
-                h[H_SLAB + j] = zb * slab_amp
+        # --- accelerations of all DOFs at (X, V, t) -----------------------------------------
+        _wheel_forces(t, motion, offsets, length, amps[0], xv, qr, eta, eta_dx, g15, loads,
+                      use_loads, wheel_x, wheel_inside, wheel_sin, wheel_zr, wheel_force,
+                      wheel_load)  # fmt: skip
+        _at_supports(qr, vr, r_idx, r_sgn, amps[0], g1, g2, buf_f, rz, rv)
+        _at_supports(qb, vb, b_idx, b_sgn, amps[1], g3, g4, buf_s, bz, bv)
+        _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs)
+        _modal_forces(n_sub, fp, gs, buf_f, buf_s, qf, qg, zf, zs)
+        _rail_accelerations(qr, r_w2, r_c, amps[0], r_idx, r_sgn, qf, wheel_load, wheel_sin, ar)
+        _slab_accelerations(qb, b_w2, b_c, amps[1], b_idx, b_sgn, qg, ab)
+        if use_loads:
+            av[:] = 0.0
+        else:
+            _vehicle_accelerations(xv, vv, mass, susp, wheel_force, av)
+        # --- record -------------------------------------------------------------------------
+        _record_extremes(t, motion, car_centre0, susp[4], wheel_x, wheel_force, av, extremes,
+                         acc_max)  # fmt: skip
+        _envelope_max(fp, rec.fastener_max)
+        _envelope_max(rz, rec.rail_max)
+        _envelope_max(fs, rec.spring_max)
+        _envelope_min(fs, rec.spring_min)
+        _compression_min(bz, settlement, rec.compression_min)
+        _envelope_max(bz, rec.slab_max)
+        if step % motion.record_every == 0 and n_rec < history.shape[0]:
+            _record_row(history[n_rec], t, wheel_x, wheel_force, wheel_inside, wheel_zr, av, qb,
+                        length, amps, slab_sin)  # fmt: skip
             n_rec += 1
     return n_rec

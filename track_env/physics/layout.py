@@ -17,14 +17,39 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from track_env.physics.contact import hertz_coefficient, hertz_stiffness
+from track_env.physics.track_params import NumericsParams, SettlementSpec, TrackParams
+from track_env.physics.validation import ConfigError, check_plausible
+from track_env.physics.vehicle_params import VehicleParams
 
-if TYPE_CHECKING:
-    from track_env.physics.params import ScenarioConfig
+
+class ScenarioLike(Protocol):
+    """What the layout reads of a scenario (a :class:`track_env.physics.params.ScenarioConfig`).
+
+    A protocol rather than an import: ``params`` builds on this module (the scenario's
+    checks call :func:`check_scenario`), so this module must not import ``params``.
+    """
+
+    @property
+    def vehicle(self) -> VehicleParams:
+        """The vehicle."""
+
+    @property
+    def track(self) -> TrackParams:
+        """The track."""
+
+    @property
+    def numerics(self) -> NumericsParams:
+        """The numerics preset."""
+
+    @property
+    def settlement(self) -> SettlementSpec:
+        """The initial settlement."""
+
 
 STABILITY_LIMIT = 1.9
 """Largest ω·Δt accepted for Zhai's explicit scheme (stable to ≈ 2 undamped)."""
@@ -94,7 +119,7 @@ class Layout:
         return self.length - self.boundary_margin
 
 
-def make_layout(config: ScenarioConfig) -> Layout:
+def make_layout(config: ScenarioLike) -> Layout:
     """Build the layout of a scenario (no validation beyond what is needed to size it)."""
     num = config.numerics
     d = config.track.fastener.spacing
@@ -152,7 +177,7 @@ def cosine_settlement(
     return np.where((xi >= 0.0) & (xi <= 1.0), s, 0.0)
 
 
-def settlement_extent(config: ScenarioConfig, layout: Layout) -> tuple[float, float] | None:
+def settlement_extent(config: ScenarioLike, layout: Layout) -> tuple[float, float] | None:
     """Start and end [m] of the configured settlement wave, or None for a flat track."""
     spec = config.settlement
     if spec.shape != "cosine" or spec.amplitude_mm == 0.0:
@@ -162,7 +187,7 @@ def settlement_extent(config: ScenarioConfig, layout: Layout) -> tuple[float, fl
     return centre - spec.wavelength / 2, centre + spec.wavelength / 2
 
 
-def settlement_profile(config: ScenarioConfig, layout: Layout) -> np.ndarray:
+def settlement_profile(config: ScenarioLike, layout: Layout) -> np.ndarray:
     """Configured initial settlement at the subgrade springs [m]."""
     extent = settlement_extent(config, layout)
     if extent is None:
@@ -175,7 +200,7 @@ def settlement_profile(config: ScenarioConfig, layout: Layout) -> np.ndarray:
     )
 
 
-def max_angular_frequency(config: ScenarioConfig, layout: Layout) -> float:
+def max_angular_frequency(config: ScenarioLike, layout: Layout) -> float:
     """Upper estimate of the highest natural angular frequency of the coupled model [rad/s].
 
     A Gershgorin-type bound per beam: highest bending mode + fastener (and subgrade) springs
@@ -206,10 +231,8 @@ def max_angular_frequency(config: ScenarioConfig, layout: Layout) -> float:
     return math.sqrt(max(w2_rail, w2_slab, w2_wheel))
 
 
-def check_scenario(config: ScenarioConfig) -> None:
+def check_scenario(config: ScenarioLike) -> None:
     """Cross-section checks of a scenario: model extent, settlement fit, time-step stability."""
-    from track_env.physics.params import ConfigError  # noqa: PLC0415 (cycle)
-
     layout = make_layout(config)
     w0, w1 = layout.window
     if w1 - w0 < 1.0:
@@ -230,6 +253,9 @@ def check_scenario(config: ScenarioConfig) -> None:
     omega = max_angular_frequency(config, layout)
     dt_max = STABILITY_LIMIT / omega
     if config.numerics.time_step > dt_max:
+        # an implausible value (1e30 rail EI, grams for kilograms) is the likelier cause than
+        # the time step: name it instead; idealised but stable models are left alone
+        check_plausible(config)
         raise ConfigError(
             "numerics.time_step",
             config.numerics.time_step,

@@ -1,4 +1,4 @@
-"""The paper's iterative long-term prediction (MODEL.md §1 and §4).
+"""The paper's iterative long-term prediction (track_env/physics/README.md §1 and §4).
 
 Each iteration: one vehicle pass over the current track → the dynamic subgrade stress at every
 subgrade spring → the power-law settlement after ΔN more passes, ΔN self-adaptive so that the
@@ -28,9 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from track_env.physics.indices import unsupported_length
-from track_env.physics.params import ConfigError, ScenarioConfig, SettlementSpec
+from track_env.physics.params import ScenarioConfig, SettlementSpec
 from track_env.physics.settlement import SubgradeColumns, cycles_for_increment
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
+from track_env.physics.validation import ConfigError
 
 ZONE_TAPER = 3.0
 """Length [m] over which the differential settlement fades out at each end of the zone."""
@@ -94,6 +95,21 @@ class IterationRecord:
             "gap_max_after_mm": float(np.max(self.gap_m)) * 1e3,
             **{f"pass_{k}": v for k, v in self.indices.items()},
         }
+
+
+@dataclass(frozen=True, eq=False)
+class LongTermUpdate:
+    """The settlement update of one iteration (:meth:`LongTermSimulation.advance`).
+
+    Attributes:
+        state: the state after the update.
+        delta_passes: vehicle passes the update covered (ΔN).
+        driving_stress_Pa: surface pressure per spring that drove it [Pa].
+    """
+
+    state: LongTermState
+    delta_passes: float
+    driving_stress_Pa: np.ndarray
 
 
 class LongTermSimulation:
@@ -215,27 +231,27 @@ class LongTermSimulation:
         """Track condition (settlement and shims) of a state."""
         return self.system.with_condition(settlement=self.settlement(state), shims=state.shims)
 
-    def step(
+    def advance(
         self,
         state: LongTermState,
+        pass_result: PassResult,
         max_passes: float | None = None,
-        pass_result: PassResult | None = None,
-    ) -> tuple[IterationRecord, LongTermState]:
-        """One iteration from ``state``; ΔN is capped by ``max_passes`` (e.g. the horizon).
+    ) -> LongTermUpdate:
+        """The settlement update of one iteration, without solving the new static state.
+
+        Callers that need the static state of the new state anyway (the maintenance env runs
+        the next pass on it, and a pass solves it) use this instead of :meth:`step`.
 
         Args:
             state: where to start.
+            pass_result: the pass on exactly this state (its stress drives the update).
             max_passes: cap on ΔN (vehicle passes).
-            pass_result: a pass already run on exactly this state (saves running it again).
 
         Returns:
-            The iteration's record and the new state.
+            The new state, ΔN and the driving stress.
         """
         loop = self.params.loop
-        result = pass_result
-        if result is None:
-            result = self.system.run_pass(condition=self.condition(state))
-        stress = self.driving_stress(result)
+        stress = self.driving_stress(pass_result)
         rate = self.column.rate(self.column.stress(stress) / self.strength_factor[:, None])
         rate_ref = self.reference_rate
         cap = loop.max_passes if max_passes is None else min(loop.max_passes, max_passes)
@@ -260,12 +276,35 @@ class LongTermSimulation:
             strain=strain,
             reference_strain=ref_strain,
         )
+        return LongTermUpdate(state=new, delta_passes=delta, driving_stress_Pa=stress)
+
+    def step(
+        self,
+        state: LongTermState,
+        max_passes: float | None = None,
+        pass_result: PassResult | None = None,
+    ) -> tuple[IterationRecord, LongTermState]:
+        """One iteration from ``state``; ΔN is capped by ``max_passes`` (e.g. the horizon).
+
+        Args:
+            state: where to start.
+            max_passes: cap on ΔN (vehicle passes).
+            pass_result: a pass already run on exactly this state (saves running it again).
+
+        Returns:
+            The iteration's record and the new state.
+        """
+        result = pass_result
+        if result is None:
+            result = self.system.run_pass(condition=self.condition(state))
+        update = self.advance(state, result, max_passes)
+        new = update.state
         static = self.system.static_state(self.condition(new))
         lay = self.system.layout
         record = IterationRecord(
             iteration=new.iteration,
             passes_before=state.passes,
-            delta_passes=delta,
+            delta_passes=update.delta_passes,
             passes=new.passes,
             years=self.years(new.passes),
             indices=result.indices,
@@ -275,7 +314,7 @@ class LongTermSimulation:
             rail_profile_m=static.rail_displacement,
             gap_m=static.gap,
             unsupported_length_m=unsupported_length(static.gap, lay.spring_spacing),
-            driving_stress_Pa=stress,
+            driving_stress_Pa=update.driving_stress_Pa,
             pass_result=result,
         )
         return record, new

@@ -4,8 +4,8 @@ Modal beams (seed paper Eqs. 2–4): rail and concrete layer are simply supporte
 of length l with modal functions Y_k(x) = sqrt(2/(m l))·sin(kπx/l) (unit modal mass),
 modal stiffness ω_k² = (EI/m)(kπ/l)⁴ and self-weight load C_k = sqrt(2 m l)·g/(kπ)·(1 − cos kπ).
 
-Half track: one rail, half of the concrete layer and half of the subgrade (MODEL.md §3).
-Half vehicle: half of each mass and inertia, the suspension of one side (MODEL.md §2).
+Half track: one rail, half of the concrete layer and half of the subgrade (physics/README.md §3).
+Half vehicle: half of each mass and inertia, the suspension of one side (physics/README.md §2).
 """
 
 from __future__ import annotations

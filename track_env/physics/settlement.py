@@ -12,9 +12,10 @@ so a pressure spike under one spring spreads along the track with depth as it do
 ground; for a uniform pressure this is the strip solution. ``boussinesq_strip``,
 ``two_to_one`` and ``none`` treat columns independently (transverse spreading only).
 
-Variable stress uses **strain hardening** (MODEL.md §4): the equivalent number of cycles that
-gives the current strain under the new stress, N_eq = (ε_prev/(a(σ/σ_s)^m))^{1/b}, then
-ε = a(σ/σ_s)^m (N_eq + ΔN)^b. Under constant stress this is exactly the single-shot formula.
+Variable stress uses **strain hardening** (physics/README.md §4): the equivalent number of
+cycles that gives the current strain under the new stress,
+N_eq = (ε_prev/(a(σ/σ_s)^m))^{1/b}, then ε = a(σ/σ_s)^m (N_eq + ΔN)^b. Under constant stress
+this is exactly the single-shot formula.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from track_env.physics.params import SettlementModelParams
+from track_env.physics.longterm_params import SettlementModelParams
 
 
 def strip_attenuation(depth: np.ndarray, width: float, method: str) -> np.ndarray:

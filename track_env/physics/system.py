@@ -1,6 +1,7 @@
 """Public entry point of the physics core: :class:`TrackSystem`, one pass, the static state.
 
->>> from track_env.physics import TrackSystem, load_config
+>>> from track_env.io.config_loader import load_config
+>>> from track_env.physics import TrackSystem
 >>> system = TrackSystem(load_config("cosine_l20m_a10mm", numerics="fast"))
 >>> result = system.run_pass(speed_kmh=350)          # doctest: +SKIP
 >>> result.indices["wheel_rail_force_max_kN"]        # doctest: +SKIP
@@ -14,6 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from track_env.physics import kernel
+from track_env.physics.condition import (
+    SETTLEMENT_LIMIT,
+    SETTLEMENT_MEANING,
+    SHIM_MEANING,
+    TrackCondition,
+    check_profile,
+)
 from track_env.physics.indices import (
     GAP_TOLERANCE,
     chord_offsets,
@@ -28,27 +36,6 @@ from track_env.physics.static import StaticSolver, StaticState
 
 IRREGULARITY_DX = 0.05
 """Sampling step of the rail irregularity [m]."""
-
-
-@dataclass(frozen=True, eq=False)
-class TrackCondition:
-    """The part of the track that changes over its life (explicit, immutable).
-
-    Attributes:
-        settlement: subgrade surface settlement at each subgrade spring [m], downward positive.
-        shims: fastener height adjustment at each fastener [m], positive lifts the rail.
-    """
-
-    settlement: np.ndarray
-    shims: np.ndarray
-
-    def __post_init__(self) -> None:
-        for name in ("settlement", "shims"):
-            arr = np.array(getattr(self, name), dtype=float)
-            if arr.ndim != 1 or not np.all(np.isfinite(arr)):
-                raise ConfigError(name, f"array of shape {arr.shape}", "a finite 1-D array")
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,7 +57,7 @@ class TrackSystem:
     """One vehicle on one ballastless track over a (settled) non-tension subgrade.
 
     Args:
-        config: a validated scenario (see :func:`track_env.physics.load_config`).
+        config: a validated scenario (see :func:`track_env.io.config_loader.load_config`).
         irregularity: rail-top irregularity η sampled every ``IRREGULARITY_DX`` m from x = 0
             [m]; by default generated from ``config.irregularity`` with its seed (or zero).
     """
@@ -111,22 +98,34 @@ class TrackSystem:
             settlement=self.condition.settlement if settlement is None else settlement,
             shims=self.condition.shims if shims is None else shims,
         )
-        self._check_condition(cond)
+        self.check_condition(cond)
         return cond
 
-    def _check_condition(self, cond: TrackCondition) -> None:
-        if cond.settlement.shape != (self.layout.n_springs,):
-            raise ConfigError(
-                "settlement",
-                f"shape {cond.settlement.shape}",
-                f"shape ({self.layout.n_springs},): one value per subgrade spring",
-            )
-        if cond.shims.shape != (self.layout.n_fasteners,):
-            raise ConfigError(
-                "shims",
-                f"shape {cond.shims.shape}",
-                f"shape ({self.layout.n_fasteners},): one value per fastener",
-            )
+    def check_condition(self, cond: TrackCondition) -> None:
+        """Raise ``ValueError`` unless ``cond`` fits this system's grids and fastener range.
+
+        Settlement: one value per subgrade spring, |s| ≤ ``SETTLEMENT_LIMIT``; shims: one
+        value per fastener within the configured adjustment range (both in metres).
+        """
+        lay, fas = self.layout, self.config.track.fastener
+        limit = (-SETTLEMENT_LIMIT, SETTLEMENT_LIMIT)
+        check_profile(
+            "settlement",
+            cond.settlement,
+            bounds=limit,
+            meaning=SETTLEMENT_MEANING,
+            size=lay.n_springs,
+            per="subgrade spring",
+        )
+        check_profile(
+            "shims",
+            cond.shims,
+            bounds=(fas.adjustment_min_mm * 1e-3, fas.adjustment_max_mm * 1e-3),
+            meaning=SHIM_MEANING,
+            size=lay.n_fasteners,
+            per="fastener",
+            source="the fastener adjustment range (track.fastener.adjustment_min_mm/max_mm)",
+        )
 
     # ------------------------------------------------------------------------------------
     def static_state(
@@ -144,7 +143,7 @@ class TrackSystem:
             point_loads: extra vertical loads (x [m], P [N]) on the rail, downward positive.
         """
         cond = self.condition if condition is None else condition
-        self._check_condition(cond)
+        self.check_condition(cond)
         return self._solver.state(
             cond.settlement,
             cond.shims,
@@ -180,7 +179,7 @@ class TrackSystem:
         if not 0.0 < speed_kmh <= 500.0:
             raise ConfigError("speed_kmh", speed_kmh, "(0, 500] km/h")
         cond = self.condition if condition is None else condition
-        self._check_condition(cond)
+        self.check_condition(cond)
         m, lay = self.model, self.layout
         dt = self.config.numerics.time_step if time_step is None else float(time_step)
         x0 = lay.front_wheel_start if front_start is None else float(front_start)
@@ -210,89 +209,104 @@ class TrackSystem:
             )
         track_only = self.static_state(cond) if (moving_loads is None or np.any(loads)) else start
         every = self.config.numerics.record_every
-        history = np.zeros((n_steps // every + 1, kernel.N_HISTORY))
-        wheel_ext = np.empty((2, 4))
-        wheel_ext[0] = -np.inf
-        wheel_ext[1] = np.inf
-        acc_max = np.zeros(1)
-        n_f, n_s = lay.n_fasteners, lay.n_springs
-        env = {
-            "fastener_max": np.full(n_f, -np.inf),
-            "spring_max": np.full(n_s, -np.inf),
-            "spring_min": np.full(n_s, np.inf),
-            "compression_min": np.full(n_s, np.inf),
-            "rail_max": np.full(n_f, -np.inf),
-            "slab_max": np.full(n_s, -np.inf),
-        }
-        xv = start.vehicle.copy()
-        qr = start.rail_modal.copy()
-        qb = start.slab_modal.copy()
-        w0, w1 = lay.window
-        n_rec = kernel.simulate(
-            xv,
+        inputs = self.kernel_inputs(
+            cond,
+            front_start=x0,
+            speed=speed,
+            moving_loads=None if moving_loads is None else loads,
+            time_step=dt,
+            n_steps=n_steps,
+        )
+        state = kernel.State(
+            start.vehicle.copy(),
             np.zeros(10),
-            qr,
-            np.zeros_like(qr),
-            qb,
-            np.zeros_like(qb),
-            m.rail_amp,
-            m.slab_amp,
-            m.rail_omega2,
-            m.slab_omega2,
-            m.rail_weight,
-            m.slab_weight,
-            m.rail_fold[0],
-            m.rail_fold[1],
-            m.slab_fold[0],
-            m.slab_fold[1],
-            m.fastener_k,
-            m.fastener_c,
-            m.spring_k,
-            m.spring_c,
-            lay.subgrade_springs_per_bay,
-            lay.length,
-            m.vehicle_mass,
-            m.primary_k,
-            m.primary_c,
-            m.secondary_k,
-            m.secondary_c,
-            m.half_bogie_spacing,
-            m.half_wheelbase,
-            m.hertz_g,
-            x0,
-            speed,
-            m.wheel_offsets,
-            np.ascontiguousarray(cond.shims),
-            np.ascontiguousarray(cond.settlement),
-            self.irregularity,
-            IRREGULARITY_DX,
-            loads,
-            moving_loads is not None,
-            dt,
-            n_steps,
-            every,
-            w0,
-            w1,
-            history,
-            wheel_ext,
-            acc_max,
-            env["fastener_max"],
-            env["spring_max"],
-            env["spring_min"],
-            env["compression_min"],
-            env["rail_max"],
-            env["slab_max"],
+            start.rail_modal.copy(),
+            np.zeros(lay.rail_modes),
+            start.slab_modal.copy(),
+            np.zeros(lay.slab_modes),
         )
-        history = history[:n_rec]
-        result = self._result(
-            speed_kmh, dt, n_steps, history, wheel_ext, acc_max[0], env, track_only, cond
-        )
-        object.__setattr__(result, "final_state", np.concatenate([xv, qr, qb]))
+        rec = kernel.new_records(n_steps // every + 1, lay.n_fasteners, lay.n_springs)
+        n_rec = kernel.simulate(state, inputs, rec)
+        result = self._result(speed_kmh, dt, n_steps, rec, n_rec, track_only, cond)
+        object.__setattr__(result, "final_state", np.concatenate([state.xv, state.qr, state.qb]))
         return result
 
-    # ------------------------------------------------------------------------------------
-    def _result(self, speed_kmh, dt, n_steps, hist, wheel_ext, acc_max, env, static, cond):
+    def kernel_inputs(
+        self,
+        condition: TrackCondition,
+        *,
+        front_start: float,
+        speed: float,
+        moving_loads: np.ndarray | None = None,
+        time_step: float | None = None,
+        n_steps: int = 0,
+    ) -> kernel.Inputs:
+        """The constant inputs of the pass kernel, bundled by meaning (:class:`kernel.Inputs`).
+
+        Args:
+            condition: settlement and shims (checked against this system).
+            front_start: front wheelset position at t = 0 [m].
+            speed: vehicle speed [m/s].
+            moving_loads: four wheel forces [N] replacing the vehicle, or None.
+            time_step: time step [s] (default: the configured one).
+            n_steps: number of steps :func:`kernel.simulate` runs.
+        """
+        self.check_condition(condition)
         m, lay = self.model, self.layout
+        w0, w1 = lay.window
+        return kernel.Inputs(
+            vehicle=kernel.Vehicle(
+                mass=m.vehicle_mass,
+                primary_k=float(m.primary_k),
+                primary_c=float(m.primary_c),
+                secondary_k=float(m.secondary_k),
+                secondary_c=float(m.secondary_c),
+                half_bogie_spacing=float(m.half_bogie_spacing),
+                half_wheelbase=float(m.half_wheelbase),
+                offsets=m.wheel_offsets,
+            ),
+            rail=_beam(lay.length, m.rail_amp, m.rail_omega2, m.rail_weight, m.rail_fold),
+            slab=_beam(lay.length, m.slab_amp, m.slab_omega2, m.slab_weight, m.slab_fold),
+            supports=kernel.Supports(
+                fastener_k=float(m.fastener_k),
+                fastener_c=float(m.fastener_c),
+                spring_k=float(m.spring_k),
+                spring_c=float(m.spring_c),
+                springs_per_bay=int(lay.subgrade_springs_per_bay),
+                shims=np.ascontiguousarray(condition.shims),
+                settlement=np.ascontiguousarray(condition.settlement),
+            ),
+            contact=kernel.Contact(
+                hertz_g15=float(m.hertz_g) ** 1.5,
+                eta=self.irregularity,
+                eta_dx=IRREGULARITY_DX,
+                moving_loads=np.zeros(4) if moving_loads is None else moving_loads,
+                use_moving_loads=moving_loads is not None,
+            ),
+            motion=kernel.Motion(
+                x_front0=float(front_start),
+                speed=float(speed),
+                dt=float(self.config.numerics.time_step if time_step is None else time_step),
+                n_steps=int(n_steps),
+                record_every=int(self.config.numerics.record_every),
+                window_start=float(w0),
+                window_end=float(w1),
+            ),
+        )
+
+    # ------------------------------------------------------------------------------------
+    def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond):
+        m, lay = self.model, self.layout
+        hist = rec.history[:n_rec]
+        wheel_ext, acc_max = rec.wheel_extremes, float(rec.carbody_acc_max[0])
+        env = {
+            "fastener_max": rec.fastener_max,
+            "spring_max": rec.spring_max,
+            "spring_min": rec.spring_min,
+            "compression_min": rec.compression_min,
+            "rail_max": rec.rail_max,
+            "slab_max": rec.slab_max,
+        }
         window = lay.window
         area = m.spring_area
         xf, xs = lay.fastener_x, lay.spring_x
@@ -362,3 +376,14 @@ class TrackSystem:
             static=static,
             final_state=np.empty(0),
         )
+
+
+def _beam(length, amp, omega2, weight, fold) -> kernel.Beam:
+    return kernel.Beam(
+        length=float(length),
+        amp=float(amp),
+        omega2=omega2,
+        weight=weight,
+        fold_index=fold[0],
+        fold_sign=fold[1],
+    )

@@ -1,0 +1,166 @@
+"""Parameters of the long-term loop: settlement law per soil layer, traffic, iteration control.
+
+Same conventions as :mod:`track_env.physics.track_params`: SI unless the name carries a unit,
+hard ranges checked on every construction, plausible ranges (with their source in ``source``)
+checked when a config is read. The model: ``track_env/physics/README.md`` §1 and §4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from track_env.physics.validation import ConfigError, Validated, param
+
+
+@dataclass(frozen=True)
+class SoilLayer(Validated):
+    """One subgrade layer of the Li & Selig (1996) cumulative plastic strain model.
+
+    ε_p [%] = a·(σ_d/σ_s)^m·N^b, integrated over ``sublayers`` slices of the layer with the
+    stress σ_d attenuated to each slice's mid-depth.
+    Plausible bounds enclose Li & Selig's soil classes (a 0.64–1.2 %, b 0.10–0.18,
+    m 1.7–2.4) with margin.
+    """
+
+    name: str = param("", "")
+    thickness: float = param(
+        "m", "[A] layers 0.05–50 m", lo=0, lo_open=True, hi=50, plausible=(0.05, 50.0)
+    )
+    a: float = param("%", "Li & Selig 1996 [S]; [A] 0.01–10 %", lo=0, plausible=(0.01, 10.0))
+    b: float = param(
+        "", "Li & Selig 1996 [S]; [A] 0.01–0.5", lo=0, lo_open=True, hi=1, plausible=(0.01, 0.5)
+    )
+    m: float = param(
+        "", "Li & Selig 1996 [S]; [A] 0.5–5", lo=0, lo_open=True, hi=5, plausible=(0.5, 5.0)
+    )
+    static_strength: float = param(
+        "Pa",
+        "σ_s [A]; Li & Selig's soils ≈ 0.1–0.5 MPa, [A] 10 kPa–10 MPa",
+        lo=0,
+        lo_open=True,
+        plausible=(1e4, 1e7),
+    )
+    sublayers: int = param("", "depth slices [A]", default=4, lo=1, hi=100, plausible=(1, 100))
+    source: str = param("", "", default="")
+
+
+@dataclass(frozen=True)
+class SettlementModelParams(Validated):
+    """Empirical power-law settlement of the subgrade under repeated vehicle passes."""
+
+    layers: tuple[SoilLayer, ...] = param("", "top down")
+    stress_measure: str = param(
+        "",
+        "which pass stress drives settlement",
+        default="amplitude",
+        choices=("amplitude", "peak"),
+        doc="amplitude: max − min contact pressure of the pass (the cyclic part); "
+        "peak: max contact pressure (self-weight included)",
+    )
+    attenuation: str = param(
+        "",
+        "",
+        default="boussinesq_rectangles",
+        choices=("boussinesq_rectangles", "boussinesq_strip", "two_to_one", "none"),
+    )
+    load_width: float | None = param(
+        "m",
+        "null = the concrete layer's support width; [A] 0.1–20 m",
+        default=None,
+        lo=0,
+        lo_open=True,
+        hi=20,
+        plausible=(0.1, 20.0),
+    )
+    weak_zone_strength_ratio: float = param(
+        "",
+        "[A] static strength at the trough of the initial settlement / elsewhere; 0.05–1",
+        default=1.0,
+        lo=0,
+        lo_open=True,
+        hi=1,
+        plausible=(0.05, 1.0),
+        doc="the soil under the initial settlement wave is weaker, following the wave's shape "
+        "(1 − (1 − ratio)·s₀(x)/max s₀): the non-uniform subgrade that caused the settlement "
+        "keeps settling faster; 1 = uniform soil",
+    )
+
+    def _check(self) -> None:
+        if not self.layers:
+            raise ConfigError("layers", self.layers, "at least one soil layer")
+
+
+@dataclass(frozen=True)
+class TrafficParams(Validated):
+    """Traffic that turns vehicle passes into years [A]."""
+
+    trains_per_day: float = param(
+        "1/day",
+        "[A] 1–2000 (busy lines ≈ 100–300)",
+        lo=0,
+        lo_open=True,
+        hi=2000,
+        plausible=(1.0, 2000.0),
+    )
+    vehicles_per_train: int = param("", "[A] 1–40", lo=1, hi=40, plausible=(1, 40))
+    load_cycles_per_vehicle: float = param(
+        "",
+        "[A] subgrade stress pulses per vehicle, 0.5–8",
+        lo=0,
+        lo_open=True,
+        hi=8,
+        plausible=(0.5, 8.0),
+    )
+    days_per_year: float = param("day", "", default=365.0, lo=1, hi=366, plausible=(1.0, 366.0))
+
+    @property
+    def passes_per_year(self) -> float:
+        """Vehicle passes per year."""
+        return self.trains_per_day * self.vehicles_per_train * self.days_per_year
+
+
+@dataclass(frozen=True)
+class LoopParams(Validated):
+    """Iteration control of the long-term loop (physics/README.md §1)."""
+
+    threshold_mm: float = param(
+        "mm",
+        "largest settlement increment per iteration [A] 0.001–10",
+        lo=0,
+        lo_open=True,
+        hi=10,
+        plausible=(1e-3, 10.0),
+    )
+    min_passes: float = param(
+        "vehicle passes",
+        "smallest ΔN per iteration (may be ≪ 1: a numerical device)",
+        lo=0,
+        lo_open=True,
+        plausible=(None, 1e7),
+    )
+    max_passes: float = param(
+        "vehicle passes",
+        "largest ΔN per iteration [A] ≤ 1e8 (≈ 100 years of traffic)",
+        lo=1,
+        plausible=(1.0, 1e8),
+    )
+    horizon_years: float = param(
+        "year", "[A] ≤ 200", lo=0, lo_open=True, hi=200, plausible=(None, 200.0)
+    )
+    max_iterations: int = param(
+        "", "safety stop", default=2000, lo=1, hi=1000000, plausible=(1, 1000000)
+    )
+
+    def _check(self) -> None:
+        if self.max_passes < self.min_passes:
+            raise ConfigError("max_passes", self.max_passes, f"≥ min_passes = {self.min_passes}")
+
+
+@dataclass(frozen=True)
+class LongTermParams(Validated):
+    """Settlement law, traffic and loop control of a long-term prediction."""
+
+    name: str = param("", "")
+    settlement: SettlementModelParams = param("", "")
+    traffic: TrafficParams = param("", "")
+    loop: LoopParams = param("", "")
