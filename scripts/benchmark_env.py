@@ -3,6 +3,8 @@
 Times do-nothing and random-action steps of ``TrackMaintenanceFast-v0`` and
 ``TrackMaintenance-v0`` (one process), and the fast variant's throughput under
 ``SubprocVecEnv`` with 1 and 2 workers. Medians over steps; compilation happens before timing.
+Also counts the static solves of a do-nothing step: of the track alone, and with the vehicle
+standing on it (the start of a pass).
 
     python scripts/benchmark_env.py --json
 """
@@ -42,6 +44,29 @@ def per_step(env_id: str, steps: int, seed: int, random_actions: bool) -> dict[s
     return {"median_s": statistics.median(times), "mean_s": statistics.fmean(times), "steps": steps}
 
 
+def static_solves_per_step(steps: int) -> dict[str, float]:
+    """Static solves per do-nothing step of the fast variant: track alone, vehicle at rest."""
+    from track_env.physics.static import StaticSolver  # noqa: PLC0415
+
+    calls = {"track": 0, "with_vehicle": 0}
+    solve = StaticSolver.state
+
+    def counting(self, *args, **kwargs):
+        calls["with_vehicle" if kwargs.get("vehicle_front_x") is not None else "track"] += 1
+        return solve(self, *args, **kwargs)
+
+    env = gym.make("TrackMaintenanceFast-v0")
+    env.reset(seed=0)
+    StaticSolver.state = counting
+    try:
+        for _ in range(steps):
+            env.step(np.zeros(env.action_space.shape, dtype=np.int64))
+    finally:
+        StaticSolver.state = solve
+        env.close()
+    return {k: v / steps for k, v in calls.items()}
+
+
 def vec_throughput(workers: int, steps: int) -> float:
     """Environment steps per second of the fast variant with ``workers`` subprocesses."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -77,6 +102,7 @@ def main() -> None:
         "full_random": per_step("TrackMaintenance-v0", args.full_steps, 0, True),
         "fast_steps_per_s_1_worker": vec_throughput(1, args.steps),
         "fast_steps_per_s_2_workers": vec_throughput(2, args.steps),
+        "static_solves_per_do_nothing_step": static_solves_per_step(20),
         "target_fast_s_per_step": TARGET_FAST_S,
     }
     out["fast_meets_target"] = out["fast_random"]["median_s"] <= TARGET_FAST_S

@@ -11,8 +11,12 @@ import pytest
 
 import track_env  # noqa: F401  (registers the ids)
 from track_env.env import TrackMaintenanceEnv
-from track_env.env_config import load_env_config
+from track_env.env.config import load_env_config
+from track_env.env.costs import CostModel
+from track_env.env.interventions import WorkDone
+from track_env.env.observation import split_observation
 from track_env.physics.longterm import LongTermSimulation
+from track_env.physics.static import StaticSolver
 
 
 def short_config(years: float = 0.02, **changes):
@@ -165,3 +169,65 @@ def test_render_modes():
     env = make_env(render_mode="ansi")
     env.reset(seed=0)
     assert "seg" in env.render()
+
+
+def test_do_nothing_step_solves_the_static_state_once(monkeypatch):
+    """The static state of the new track is solved once per do-nothing step (was three times).
+
+    The pass solves it for its own envelopes; the env reads it from there. The only other
+    static solve is the pass's starting equilibrium with the vehicle standing on the track.
+    """
+    env = make_env(years=0.05)
+    env.reset(seed=4)
+    calls = {"track": 0, "vehicle": 0}
+    solve = StaticSolver.state
+
+    def counting(self, *args, **kwargs):
+        calls["vehicle" if kwargs.get("vehicle_front_x") is not None else "track"] += 1
+        return solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(StaticSolver, "state", counting)
+    for _ in range(3):
+        _, _, term, trunc, _ = env.step(np.zeros(8, dtype=int))
+        assert not (term or trunc)
+    assert calls == {"track": 3, "vehicle": 3}
+    # and what the env observes is that very static state of the new track
+    sim = env.sim
+    static = sim.system.static_state(sim.condition(env.state))
+    np.testing.assert_array_equal(env.profile.rail_displacement, static.rail_displacement)
+    np.testing.assert_array_equal(env.profile.gap, static.gap)
+
+
+def test_cost_model_terms_sum_exactly_to_the_reward():
+    cfg = load_env_config("default")
+    model = CostModel(cfg.costs, cfg.safety, cfg.reward_scale)
+    rng = np.random.default_rng(0)
+    limit = cfg.safety.unloading_rate_limit
+    for k in range(50):
+        work = WorkDone(
+            fasteners_adjusted=int(rng.integers(0, 60)),
+            grout_volume_m3=float(rng.uniform(0, 0.3)) * (k % 2),
+            segments_adjusted=(0,),
+        )
+        indices = {
+            "carbody_acceleration_max_ms2": float(rng.uniform(0, 2)),
+            "wheel_unloading_rate": float(rng.uniform(0, 1)),
+        }
+        reward, info = model(work, float(rng.uniform(0, 7e5)), indices)
+        terms = info["reward_maintenance"] + info["reward_ride_quality"] + info["reward_safety"]
+        assert reward == terms
+        assert (info["cost_safety"] > 0) == (indices["wheel_unloading_rate"] > limit)
+        assert info["cost_possession"] == (cfg.costs.possession if work.any else 0.0)
+        assert info["cost_maintenance"] == pytest.approx(
+            info["cost_fasteners"] + info["cost_grout"] + info["cost_possession"]
+        )
+
+
+def test_flat_observation_splits_into_the_dict_one():
+    dict_env, flat_env = make_env(), make_env(observation_mode="flat")
+    a, _ = dict_env.reset(seed=2)
+    b, _ = flat_env.reset(seed=2)
+    parts = split_observation(b)
+    for key in ("segments", "dynamics", "time"):
+        np.testing.assert_array_equal(parts[key], a[key])
+    assert flat_env.observation_space.contains(b) and dict_env.observation_space.contains(a)

@@ -1,7 +1,8 @@
 """Configuration of the maintenance environment: scenario draws, costs, safety, reward.
 
-Every cost figure is an assumption [A] (no public source was found, MODEL.md §5): change them
-in ``configs/env/*.yaml``; the defaults only set plausible orders of magnitude.
+Every cost figure is an assumption [A] (no public source was found; see
+``track_env/physics/README.md``): change them in ``configs/env/*.yaml``; the defaults only set
+plausible orders of magnitude.
 """
 
 from __future__ import annotations
@@ -9,7 +10,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from track_env.physics.params import ConfigError, Validated, param
+from track_env.io.config_loader import config_path, from_mapping, load_yaml
+from track_env.physics.validation import ConfigError, Validated, param
+
+__all__ = [
+    "CostParams",
+    "EnvConfig",
+    "Range",
+    "SafetyParams",
+    "ScenarioDraws",
+    "load_env_config",
+]
 
 
 @dataclass(frozen=True)
@@ -53,7 +64,7 @@ class CostParams(Validated):
 
 @dataclass(frozen=True)
 class SafetyParams(Validated):
-    """Limits of Chinese high-speed practice (MODEL.md §5)."""
+    """Limits of Chinese high-speed practice [A]."""
 
     unloading_rate_limit: float = param("", "wheel-unloading rate ≤ 0.8 [A]", lo=0, hi=1)
     comfort_acceleration: float = param(
@@ -87,15 +98,12 @@ class EnvConfig(Validated):
 
 
 def load_env_config(name_or_path: str | Path) -> EnvConfig:
-    """Load ``configs/env/NAME.yaml`` (or a path) into a validated :class:`EnvConfig`."""
-    from track_env.io.config_loader import config_dir, from_mapping, load_yaml  # noqa: PLC0415
+    """Load ``configs/env/NAME.yaml`` (or a path) into a validated :class:`EnvConfig`.
 
-    path = Path(name_or_path)
-    if not (path.suffix in (".yaml", ".yml") or path.is_file()):
-        path = config_dir() / "env" / f"{name_or_path}.yaml"
-    if not path.is_file():
-        names = sorted(p.stem for p in (config_dir() / "env").glob("*.yaml"))
-        raise ConfigError("config", str(name_or_path), "an env config: " + ", ".join(names))
+    Raises:
+        ConfigError: no such name or file (the message lists the env configs), or a bad value.
+    """
+    path = config_path("env", name_or_path)
     data = load_yaml(path)
     data.setdefault("name", path.stem)
     return from_mapping(EnvConfig, data, file=str(path))

@@ -1,0 +1,288 @@
+"""Maintenance interventions on the explicit long-term state: what can be done, and doing it.
+
+Two interventions act on maintenance segments of the monitored zone
+(``track_env/physics/README.md``, maintenance):
+
+* **Fastener adjustment** sets the shims of every fastener in the segment so that the static
+  rail profile returns to the design level (the static rail of the same track without
+  settlement), rounded to the adjustment step and clipped to the fastener's range
+  (WJ-8: −4 … +26 mm in 1 mm steps). The shims already fitted are remembered in the state, so
+  the range left shrinks as the track keeps settling. One function, :func:`shim_targets`,
+  gives the shims wanted; both the action masks and the work use it.
+* **Grouting** fills the gap between the concrete layer and the subgrade under the segment:
+  the subgrade surface is raised by the static gap (``LongTermState.lift``), restoring support.
+  Grout volume = gap × support width × spring spacing, summed (full track width).
+
+Sign convention: displacements, settlement and gaps are downward positive; a shim (positive)
+lifts the rail. The model carries one rail; the same work is done on both rails, so fastener
+counts are doubled for costing (:mod:`track_env.env.costs`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from track_env.env.segments import Segments, TrackProfile
+from track_env.physics.longterm import LongTermSimulation, LongTermState
+
+__all__ = [
+    "MIN_GROUT_GAP",
+    "RUN_OFF_STEPS",
+    "WorkDone",
+    "action_masks",
+    "adjust_fasteners",
+    "apply_work",
+    "can_adjust",
+    "can_grout",
+    "design_rail_level",
+    "grout_gaps",
+    "remaining_adjustment",
+    "run_off",
+    "shim_targets",
+]
+
+MIN_GROUT_GAP = 1e-4
+"""Smallest gap worth grouting [m] (0.1 mm); below it grouting is masked out."""
+
+RUN_OFF_STEPS = 1
+"""Largest growth of the shim change per fastener away from fasteners left alone, in
+adjustment steps [A] (1 mm over 0.65 m ≈ 1.5 ‰ run-off): an adjusted stretch ramps into the
+untouched track instead of ending in a step."""
+
+
+@dataclass(frozen=True)
+class WorkDone:
+    """Quantities of one round of maintenance.
+
+    Attributes:
+        fasteners_adjusted: fasteners whose shim changed, on the modelled rail.
+        shim_change_mm: largest |shim change| [mm].
+        grout_volume_m3: grout injected [m³].
+        segments_adjusted: indices of the segments re-shimmed.
+        segments_grouted: indices of the segments grouted.
+        clipped_fasteners: fasteners of the chosen segments whose wanted shim lies outside the
+            adjustment range (clipped to its end).
+        invalid_choices: choices skipped because the action mask forbade them.
+    """
+
+    fasteners_adjusted: int = 0
+    shim_change_mm: float = 0.0
+    grout_volume_m3: float = 0.0
+    segments_adjusted: tuple[int, ...] = ()
+    segments_grouted: tuple[int, ...] = ()
+    clipped_fasteners: int = 0
+    invalid_choices: int = 0
+
+    @property
+    def any(self) -> bool:
+        """Whether any work was done (the step then needs a possession)."""
+        return self.fasteners_adjusted > 0 or self.grout_volume_m3 > 0.0
+
+
+def design_rail_level(sim: LongTermSimulation) -> np.ndarray:
+    """Static rail displacement of the same track without settlement or shims [m]."""
+    sys = sim.system
+    flat = sys.with_condition(
+        settlement=np.zeros(sys.layout.n_springs), shims=np.zeros(sys.layout.n_fasteners)
+    )
+    return sys.static_state(flat).rail_displacement
+
+
+def remaining_adjustment(sim: LongTermSimulation, state: LongTermState) -> np.ndarray:
+    """Upward shim range left at each fastener [m]."""
+    return sim.config.track.fastener.adjustment_max_mm * 1e-3 - state.shims
+
+
+def shim_targets(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    design: np.ndarray,
+    free: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shims re-shimming the ``free`` fasteners would fit, per fastener [m].
+
+    Wanted shim = fitted shim + sag (static rail − design, downward positive), rounded to the
+    adjustment step; it is clipped to the fastener's range and ramped into the fasteners left
+    alone (:func:`run_off`, ``RUN_OFF_STEPS`` steps per fastener). Both the action masks
+    (:func:`can_adjust`) and the work (:func:`adjust_fasteners`) use this one function.
+
+    Args:
+        sim: the simulation (fastener range and step).
+        state: the state to maintain (its fitted shims).
+        profile: its static profile.
+        design: the design rail level per fastener [m].
+        free: fasteners that may be re-shimmed (booleans per fastener).
+
+    Returns:
+        ``(wanted, clipped, new)``: the rounded wanted shims, those clipped to the range, and
+        the shims fitted after the run-off (the fitted shims on the fasteners left alone).
+    """
+    fas = sim.config.track.fastener
+    step = fas.adjustment_step_mm * 1e-3
+    wanted = state.shims + (profile.rail_displacement - design)  # lift by the sag
+    wanted = np.round(wanted / step) * step
+    clipped = np.clip(wanted, fas.adjustment_min_mm * 1e-3, fas.adjustment_max_mm * 1e-3)
+    return wanted, clipped, run_off(state.shims, clipped, free, step * RUN_OFF_STEPS)
+
+
+def _moved(sim: LongTermSimulation, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Fasteners whose shim changes by at least one adjustment step."""
+    return np.abs(new - old) > 0.5 * sim.config.track.fastener.adjustment_step_mm * 1e-3
+
+
+def can_adjust(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    design: np.ndarray,
+    segments: Segments,
+) -> np.ndarray:
+    """Per segment: whether re-shimming it (alone) would change some fastener's shim."""
+    out = np.zeros(segments.count, dtype=bool)
+    for k in range(segments.count):
+        free = segments.fastener_segment == k
+        *_, new = shim_targets(sim, state, profile, design, free)
+        out[k] = np.any(_moved(sim, state.shims, new) & free)
+    return out
+
+
+def can_grout(profile: TrackProfile, segments: Segments) -> np.ndarray:
+    """Per segment: whether some spring under it has a gap of at least ``MIN_GROUT_GAP``."""
+    return segments.any_per_segment(profile.gap >= MIN_GROUT_GAP, on="spring")
+
+
+def action_masks(adjust: np.ndarray, grout: np.ndarray) -> np.ndarray:
+    """Valid choices (nothing, adjust, grout, both) per segment, flattened ``(n × 4,)``."""
+    masks = np.stack([np.ones_like(adjust), adjust, grout, adjust & grout], axis=1)
+    return masks.ravel()
+
+
+def run_off(old: np.ndarray, wanted: np.ndarray, free: np.ndarray, gradient: float) -> np.ndarray:
+    """New shims: ``wanted`` on the ``free`` fasteners, ramped into the fixed ones [m].
+
+    Fixed fasteners keep ``old``. A free fastener's new shim stays within ``gradient`` ×
+    (its distance in fasteners) of every fixed fastener's shim, so the finished shim profile
+    rises or falls by at most ``gradient`` per fastener out of the untouched track, whatever
+    earlier rounds left there; deep inside the stretch the shim follows ``wanted``. Where the
+    fixed fasteners on the two sides of a stretch differ by more than the gradient allows
+    across it, the shims follow the straight line between them.
+
+    Ramping only the *change* (new − old) from the fixed fasteners, as this function did
+    before, lets steps build up: every round may raise the first free fastener by one
+    gradient more, so re-shimming one segment six times left a 6 mm step over one fastener
+    spacing to its untouched neighbour (issue 8 h: a safety violation on the next pass).
+
+    Args:
+        old: shims fitted now, per fastener [m].
+        wanted: shims wanted, per fastener [m] (only the free ones are read).
+        free: fasteners that may be re-shimmed.
+        gradient: largest shim difference per fastener spacing out of the fixed ones [m];
+            ≤ 0: no run-off (``wanted`` everywhere on the free fasteners).
+    """
+    new = np.where(free, wanted, old)
+    fixed = np.flatnonzero(~free)
+    if not len(fixed) or gradient <= 0:
+        return new
+    idx = np.arange(len(old))
+    reach = np.abs(idx[:, None] - fixed[None, :]) * gradient
+    lo = np.max(old[fixed][None, :] - reach, axis=1)
+    hi = np.min(old[fixed][None, :] + reach, axis=1)
+    line = np.interp(idx, fixed, old[fixed])
+    ramped = np.where(lo <= hi, np.clip(new, lo, np.maximum(lo, hi)), line)
+    return np.where(free, ramped, old)
+
+
+def adjust_fasteners(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    design: np.ndarray,
+    segments: Segments,
+    chosen: np.ndarray,
+) -> tuple[LongTermState, WorkDone]:
+    """Re-shim the fasteners of the chosen segments toward the design rail level.
+
+    Args:
+        sim: the simulation (fastener range and step).
+        state: the state to maintain.
+        profile: its static profile.
+        design: the design rail level per fastener [m].
+        segments: the maintenance segments.
+        chosen: ``(n_segments,)`` booleans, the segments to re-shim.
+
+    Returns:
+        The new state and the work (fasteners changed and clipped, largest change).
+    """
+    sel = np.isin(segments.fastener_segment, np.flatnonzero(chosen))
+    wanted, clipped, new = shim_targets(sim, state, profile, design, sel)
+    changed = sel & _moved(sim, state.shims, new)
+    touched = np.unique(segments.fastener_segment[changed])
+    work = WorkDone(
+        fasteners_adjusted=int(np.count_nonzero(changed)),
+        shim_change_mm=float(np.max(np.abs(new - state.shims), initial=0.0)) * 1e3,
+        segments_adjusted=tuple(int(k) for k in touched),
+        clipped_fasteners=int(np.count_nonzero(sel & (clipped != wanted))),
+    )
+    return state.replace(shims=new), work
+
+
+def grout_gaps(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    segments: Segments,
+    chosen: np.ndarray,
+) -> tuple[LongTermState, WorkDone]:
+    """Fill the static gaps under the chosen segments; returns the new state and the work."""
+    sel = np.isin(segments.spring_segment, np.flatnonzero(chosen))
+    fill = np.where(sel, profile.gap, 0.0)
+    lay = sim.system.layout
+    volume = float(np.sum(fill) * sim.config.track.concrete.support_width * lay.spring_spacing)
+    work = WorkDone(
+        grout_volume_m3=volume, segments_grouted=tuple(int(k) for k in np.flatnonzero(chosen))
+    )
+    return state.replace(lift=state.lift + fill), work
+
+
+def apply_work(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    design: np.ndarray,
+    segments: Segments,
+    grout: np.ndarray,
+    adjust: np.ndarray,
+) -> tuple[LongTermState, WorkDone]:
+    """Grout, then re-shim (on the static profile after grouting) the chosen segments.
+
+    Args:
+        sim: the simulation.
+        state: the state to maintain.
+        profile: its static profile.
+        design: the design rail level per fastener [m].
+        segments: the maintenance segments.
+        grout: ``(n_segments,)`` booleans, segments to grout (valid choices only).
+        adjust: ``(n_segments,)`` booleans, segments to re-shim (valid choices only).
+
+    Returns:
+        The maintained state and the work done (``invalid_choices`` left at 0).
+    """
+    grouted = WorkDone()
+    if np.any(grout):
+        state, grouted = grout_gaps(sim, state, profile, segments, grout)
+        # grouting moves the slab and rail: re-shim against the profile after it
+        profile = TrackProfile.from_static(sim.system.static_state(sim.condition(state)))
+    adjusted = WorkDone()
+    if np.any(adjust):
+        state, adjusted = adjust_fasteners(sim, state, profile, design, segments, adjust)
+    return state, WorkDone(
+        fasteners_adjusted=adjusted.fasteners_adjusted,
+        shim_change_mm=adjusted.shim_change_mm,
+        grout_volume_m3=grouted.grout_volume_m3,
+        segments_adjusted=adjusted.segments_adjusted,
+        segments_grouted=grouted.segments_grouted,
+        clipped_fasteners=adjusted.clipped_fasteners,
+    )
