@@ -3,17 +3,19 @@
 Every rule is a small frozen dataclass with
 ``predict(observation, state=None, episode_start=None, deterministic=True, action_masks=None)
 -> (action, state)``, the signature of SB3's (and sb3-contrib's ``MaskablePPO``) policies, so
-rules and learned policies are evaluated by the same code (:mod:`agents.evaluate`). A rule
-reads the environment's observation in any of its forms:
+rules and learned policies are evaluated by the same code (:mod:`agents.evaluate`; the
+protocol is :class:`agents.policy.Policy`). A rule reads the environment's observation in any
+of its forms:
 
 * the ``Dict`` observation (``observation_mode="dict"``);
 * the flat ``Box`` observation (``observation_mode="flat"``): per segment 5 values,
-  row-major, then 4 dynamics, then 2 time values (:func:`split_observation`);
+  row-major, then 4 dynamics, then 2 time values
+  (:func:`track_env.env.observation.split_observation`, re-exported here);
 * either of them batched, as a ``VecEnv`` gives them (a leading batch dimension).
 
 It returns an action of shape ``(n_segments,)``, or ``(batch, n_segments)`` for a batch.
 Choices per segment: 0 nothing, 1 adjust fasteners, 2 grout, 3 both
-(:class:`~track_env.env.TrackMaintenanceEnv`).
+(:mod:`track_env.env.observation`: ``NOTHING``, ``ADJUST``, ``GROUT``, ``BOTH``).
 
 When ``action_masks`` (``env.action_masks()``, flattened ``n_segments × 4``; batched
 ``(batch, n_segments × 4)``) is given, a masked choice is replaced by the nearest valid one
@@ -30,40 +32,43 @@ Rules:
   nothing in between (stateful: pass the returned ``state`` back in, as SB3's
   ``evaluate_policy`` does).
 
-:func:`tune_rule` picks a rule's parameters by a grid search over training seeds only
-(:mod:`agents.seeds`).
+:func:`agents.tuning.tune_rule` picks a rule's parameters by a grid search over training seeds
+only (:mod:`agents.seeds`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from track_env.env import ADJUST, DYNAMIC_FEATURES, GROUT, NOTHING, SEGMENT_FEATURES
+from track_env.env.observation import (
+    ADJUST,
+    DYNAMIC_FEATURES,
+    GROUT,
+    N_TIME,
+    NOTHING,
+    SEGMENT_FEATURES,
+    split_observation,
+)
 
 __all__ = [
-    "DEFAULT_GRIDS",
     "RULES",
     "DoNothing",
     "PeriodicRule",
     "Rule",
     "ThresholdRule",
-    "TuneResult",
     "apply_action_masks",
     "make_rule",
     "split_observation",
-    "tune_rule",
 ]
 
 N_SEGMENT_FEATURES = len(SEGMENT_FEATURES)
 N_DYNAMICS = len(DYNAMIC_FEATURES)
-N_TIME = 2
 _FEATURE = {name: k for k, (name, _) in enumerate(SEGMENT_FEATURES)}
 DEVIATION = _FEATURE["profile_deviation_mm"]
 GAP = _FEATURE["gap_depth_mm"]
@@ -73,47 +78,6 @@ REMAINING = _FEATURE["remaining_adjustment_mm"]
 # --------------------------------------------------------------------------------------------
 # Observations and masks
 # --------------------------------------------------------------------------------------------
-
-
-def split_observation(
-    observation: Mapping[str, Any] | np.ndarray, n_segments: int | None = None
-) -> dict[str, np.ndarray]:
-    """The observation as the env's ``Dict`` (``segments``, ``dynamics``, ``time``).
-
-    Args:
-        observation: a ``Dict`` observation (returned as arrays, unchanged), or a flat one:
-            ``[segments (5 n, row-major), dynamics (4), time (2)]`` along the last axis, with
-            any leading (batch) dimensions.
-        n_segments: number of segments; inferred from the flat length when ``None``.
-
-    Returns:
-        ``{"segments": (..., 5 n), "dynamics": (..., 4), "time": (..., 2)}``.
-
-    Raises:
-        ValueError: if the flat length does not fit ``n_segments`` (or any segment count).
-    """
-    if isinstance(observation, Mapping):
-        return {k: np.asarray(observation[k]) for k in ("segments", "dynamics", "time")}
-    flat = np.asarray(observation)
-    size = flat.shape[-1] if flat.ndim else 0
-    tail = N_DYNAMICS + N_TIME
-    if n_segments is None:
-        n_segments, rest = divmod(size - tail, N_SEGMENT_FEATURES)
-        if rest or n_segments < 1:
-            raise ValueError(
-                f"a flat observation of length {size} is not {N_SEGMENT_FEATURES} n + {tail}"
-            )
-    n_seg = N_SEGMENT_FEATURES * n_segments
-    if size != n_seg + tail:
-        raise ValueError(
-            f"a flat observation of length {size} does not fit {n_segments} segments "
-            f"({N_SEGMENT_FEATURES} × {n_segments} + {tail} = {n_seg + tail})"
-        )
-    return {
-        "segments": flat[..., :n_seg],
-        "dynamics": flat[..., n_seg : n_seg + N_DYNAMICS],
-        "time": flat[..., n_seg + N_DYNAMICS :],
-    }
 
 
 def _batched(
@@ -359,101 +323,3 @@ def make_rule(kind: str, horizon_years: float | None = None, **params: float) ->
             f"rule {kind!r} has no parameter(s) {sorted(unknown)}; it has {sorted(names)}"
         )
     return cls(**params)
-
-
-# --------------------------------------------------------------------------------------------
-# Tuning
-# --------------------------------------------------------------------------------------------
-
-DEFAULT_GRIDS: dict[str, dict[str, list[float]]] = {
-    "threshold": {"profile_limit_mm": [2.0, 4.0, 8.0], "gap_limit_mm": [1.0, 3.0, 8.0]},
-    "periodic": {"period_years": [1.0, 2.0, 5.0, 10.0]},
-}
-"""Parameter grids of ``track-env tune-rules`` [A]."""
-
-
-@dataclass(frozen=True)
-class TuneResult:
-    """Outcome of :func:`tune_rule`.
-
-    Attributes:
-        kind: the rule's name.
-        best_params: the parameters with the highest mean return (the first of ties, in grid
-            order); ``horizon_years`` is not included (it comes from the environment).
-        best_mean_return: their mean return over the training seeds.
-        train_seeds: the seeds used.
-        table: one entry per grid point: ``params``, ``mean_return``, ``ci95`` (half-width).
-    """
-
-    kind: str
-    best_params: dict[str, float]
-    best_mean_return: float
-    train_seeds: list[int]
-    table: list[dict[str, Any]] = field(default_factory=list)
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-ready mapping."""
-        return dataclasses.asdict(self)
-
-
-def tune_rule(
-    kind: str,
-    grid: Mapping[str, Sequence[float]],
-    train_seeds: Sequence[int],
-    env_factory: Callable[..., Any],
-    *,
-    workers: int | None = None,
-    backend: str = "local",
-) -> TuneResult:
-    """Pick a rule's parameters by mean return on training seeds (a full grid search).
-
-    Only seeds of :data:`agents.seeds.TRAIN_SEEDS` (0…9 999) are accepted, and the evaluator
-    accepts only seeds from :data:`agents.seeds.EVAL_SEED_START` (100 000) up, so a tuned rule
-    is never fitted to the episodes it is evaluated on.
-
-    Args:
-        kind: a key of :data:`RULES` (``threshold``, ``periodic``).
-        grid: values to try per parameter; every combination is run.
-        train_seeds: training seeds, one episode each (``reset(seed=s)``).
-        env_factory: as for :func:`agents.evaluate.evaluate`.
-        workers: parallel processes (default: the number of CPU cores).
-        backend: ``"local"`` or ``"ray"``.
-
-    Returns:
-        The best parameters and the whole table.
-
-    Raises:
-        ValueError: for an evaluation (non-training) seed, an empty grid or a bad parameter.
-    """
-    from agents.evaluate import RuleSpec, run_episodes  # noqa: PLC0415 (evaluate imports us)
-    from agents.seeds import TRAIN_SEEDS, check_training_seeds  # noqa: PLC0415
-
-    seeds = check_training_seeds(train_seeds)
-    assert all(s in TRAIN_SEEDS for s in seeds)  # the documented contract
-    names = list(grid)
-    values = [list(grid[n]) for n in names]
-    if not names or any(not v for v in values):
-        raise ValueError(f"empty grid {dict(grid)!r}")
-    points = [dict(zip(names, combo, strict=True)) for combo in itertools.product(*values)]
-    for p in points:  # fail early on a bad parameter, before any episode runs
-        make_rule(kind, horizon_years=1.0, **p)
-    policies = {f"{kind}{params_label(p)}": RuleSpec(kind, p) for p in points}
-    results = run_episodes(policies, seeds, env_factory, workers=workers, backend=backend)
-    summary = results.summary()
-    table = []
-    for label, p in zip(policies, points, strict=True):
-        s = summary[label]["return"]
-        table.append({"params": p, "mean_return": s.mean, "ci95": s.half_width})
-    best = max(range(len(table)), key=lambda i: (table[i]["mean_return"], -i))
-    return TuneResult(
-        kind=kind,
-        best_params=dict(points[best]),
-        best_mean_return=table[best]["mean_return"],
-        train_seeds=seeds,
-        table=table,
-    )
-
-
-def params_label(params: Mapping[str, Any]) -> str:
-    """A compact label of parameters: ``[a=1,b=2]``."""
-    return "[" + ",".join(f"{k}={v:g}" for k, v in params.items()) + "]"

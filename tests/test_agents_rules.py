@@ -8,7 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from agents.evaluate import EnvFactory, RuleSpec, evaluate, find_vecnormalize, run_episodes
+from agents.episodes import EnvFactory, RuleSpec
+from agents.evaluate import evaluate, run_episodes
+from agents.policy import find_vecnormalize, load_policy
 from agents.rules import (
     DoNothing,
     PeriodicRule,
@@ -16,7 +18,6 @@ from agents.rules import (
     apply_action_masks,
     make_rule,
     split_observation,
-    tune_rule,
 )
 from agents.seeds import (
     EVAL_SEED_START,
@@ -25,8 +26,9 @@ from agents.seeds import (
     evaluation_seeds,
     training_seeds,
 )
+from agents.tuning import tune_rule
 from track_env.env import TrackMaintenanceEnv
-from track_env.env_config import load_env_config
+from track_env.env.config import load_env_config
 
 YEARS = 0.05
 DEEP_GAP = {"amplitude_mm": 20.0, "wavelength": 10.0, "centre_offset": 0.0}
@@ -271,6 +273,7 @@ def saved_models(tmp_path_factory):
     return {"maskable": folder / "model.zip", "ppo": dict_dir / "ppo.zip"}
 
 
+@pytest.mark.slow
 def test_find_vecnormalize(saved_models, tmp_path):
     assert find_vecnormalize(saved_models["maskable"]).name == "vecnormalize.pkl"
     assert find_vecnormalize(saved_models["ppo"]) is None
@@ -278,6 +281,7 @@ def test_find_vecnormalize(saved_models, tmp_path):
     assert find_vecnormalize(tmp_path / "rl_model_100_steps.zip") is not None
 
 
+@pytest.mark.slow
 def test_evaluator_is_reproducible_and_independent_of_workers(saved_models):
     policies = {
         "do_nothing": "do_nothing",
@@ -310,12 +314,11 @@ def test_evaluator_is_reproducible_and_independent_of_workers(saved_models):
 
 
 def test_evaluator_loads_a_dict_ppo_model(saved_models):
-    from agents.evaluate import LoadedModel
-
-    model = LoadedModel(saved_models["ppo"])
+    model = load_policy(saved_models["ppo"])
     assert not model.maskable and model.observation_mode == "dict" and model.vecnormalize is None
-    masked = LoadedModel(saved_models["maskable"])
+    masked = load_policy(saved_models["maskable"])
     assert masked.maskable and masked.observation_mode == "flat" and masked.vecnormalize
+    assert masked.vecnormalize_path.name == "vecnormalize.pkl"
     res = evaluate({"ppo": saved_models["ppo"]}, [100_000], EnvFactory(horizon_years=0.02), 1)
     ep = res.episodes["ppo"][0]
     assert ep.actions.shape == (ep.metrics["steps"], 8)
@@ -325,7 +328,7 @@ def test_evaluator_loads_a_dict_ppo_model(saved_models):
 
 
 def test_evaluator_outputs(tmp_path):
-    from agents.evaluate import write_outputs
+    from agents.report import write_outputs
 
     factory = EnvFactory(horizon_years=0.02)
     res = evaluate({"do_nothing": "do_nothing", "threshold": "threshold"}, [100_000], factory, 1)
@@ -344,6 +347,7 @@ def test_periodic_rule_with_a_wrong_horizon_is_refused():
         evaluate({"p": PeriodicRule(1.0, horizon_years=30.0)}, [100_000], factory, workers=1)
 
 
+@pytest.mark.slow
 def test_cli_tune_rules_then_evaluate(tmp_path):
     from track_env.cli import main
 

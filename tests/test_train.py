@@ -14,20 +14,19 @@ import yaml
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sb3_contrib")
 
-from agents.seeds import EVAL_SEED_START, TRAIN_SEEDS  # noqa: E402
-from agents.train import (  # noqa: E402
+from agents.config import build_env_config, load_agent_config, validate_agent_config  # noqa: E402
+from agents.policy import Policy, load_agent  # noqa: E402
+from agents.run_folder import latest_checkpoint  # noqa: E402
+from agents.seeds import (  # noqa: E402
+    EVAL_SEED_START,
+    TRAIN_SEEDS,
     VALIDATION_SEED_BASE,
-    build_env_config,
-    latest_checkpoint,
-    load_agent,
-    load_agent_config,
-    train,
     train_seeds,
-    validate_agent_config,
     validation_seeds,
 )
+from agents.train import train  # noqa: E402
 from track_env.cli import main  # noqa: E402
-from track_env.physics.params import ConfigError  # noqa: E402
+from track_env.physics.validation import ConfigError  # noqa: E402
 
 # 20 m zone, 4 segments, 0.02 years: ~5–30 steps per episode of a few hundredths of a second
 TINY_ENV = {
@@ -90,6 +89,7 @@ def check_run(out: Path, algo: str, steps: int) -> None:
 
 def check_agent_acts(out: Path, which: str) -> None:
     agent = load_agent(out, which)
+    assert isinstance(agent, Policy)
     env = gym.make(
         "TrackMaintenanceFast-v0",
         config=build_env_config(agent.run["config"]),
@@ -97,7 +97,7 @@ def check_agent_acts(out: Path, which: str) -> None:
     )
     obs, _ = env.reset(seed=3)
     masks = env.unwrapped.action_masks()
-    action = agent.predict(obs, action_masks=masks)
+    action, _ = agent.predict(obs, action_masks=masks)
     assert env.action_space.contains(np.asarray(action, dtype=np.int64))
     if agent.uses_masks:
         allowed = masks.reshape(-1, 4)
@@ -109,9 +109,11 @@ def check_agent_acts(out: Path, which: str) -> None:
 def test_shipped_agent_configs_are_valid():
     for name, algo in (("ppo", "ppo"), ("maskable_ppo", "maskable_ppo")):
         cfg = load_agent_config(name)
-        assert cfg["algo"] == algo
-        assert cfg["n_envs"] is None and 0.99 <= cfg["gamma"] < 1
+        assert cfg.algo == algo
+        assert cfg.n_envs is None and 0.99 <= cfg.gamma < 1
         assert build_env_config(cfg).name == "default"
+        # run.json stores the mapping; it reads back to the same config
+        assert validate_agent_config(cfg.to_dict()) == cfg
 
 
 def test_agent_config_errors():
@@ -143,6 +145,7 @@ def test_training_validation_and_evaluation_seeds_are_disjoint():
         train_seeds(0, 101)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "maskable_ppo"])
 def test_train_resume_reload(tmp_path, algo):
     config = tiny_config(tmp_path, algo)

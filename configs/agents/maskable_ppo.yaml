@@ -1,5 +1,5 @@
-# MaskablePPO (sb3-contrib) on the maintenance environment, in the style of an RL Zoo
-# hyperparameter file: `track-env train --algo maskable_ppo` (agents/train.py documents every key).
+# MaskablePPO (sb3-contrib) on the maintenance environment: `track-env train --algo maskable_ppo`.
+# RL Zoo-style hyperparameters, one flat mapping; agents/config.py documents every key.
 # Invalid choices (grouting without a gap, adjusting with nothing to move) are masked with
 # the env's action_masks() during rollouts and evaluation.
 # Episodes: 30 years in ~100–130 decision steps; rewards ≈ −1…−20 per episode without

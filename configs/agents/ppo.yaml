@@ -1,5 +1,5 @@
-# PPO (stable-baselines3) on the maintenance environment, in the style of an RL Zoo
-# hyperparameter file: `track-env train --algo ppo` (agents/train.py documents every key).
+# PPO (stable-baselines3) on the maintenance environment: `track-env train --algo ppo`.
+# RL Zoo-style hyperparameters, one flat mapping; agents/config.py documents every key.
 # Episodes: 30 years in ~100–130 decision steps; rewards ≈ −1…−20 per episode without
 # maintenance, −2 per step with any work (possession), −100 once on a safety termination.
 algo: ppo

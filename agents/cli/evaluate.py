@@ -1,0 +1,278 @@
+"""``track-env evaluate`` and ``track-env tune-rules``: policies on seeded episodes."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from agents.cli.shared import at_least, command_line
+from track_env.cli.common import EXIT_OK, CommandError, UsageError, positive_years
+
+__all__ = ["add_evaluate", "add_tune_rules"]
+
+
+def _progress(args: argparse.Namespace, total: int, desc: str) -> Any:
+    from agents.backends import progress_bar  # noqa: PLC0415
+
+    return progress_bar(total, desc, enabled=False if args.quiet else None)
+
+
+def _add_env_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments shared by ``evaluate`` and ``tune-rules``: env, parallelism, output."""
+    p.add_argument(
+        "--env-config",
+        default="default",
+        metavar="NAME|PATH",
+        help="environment config (configs/env; default: default)",
+    )
+    p.add_argument(
+        "--numerics",
+        choices=("fast", "full"),
+        default="fast",
+        help="physics fidelity (default: fast)",
+    )
+    p.add_argument(
+        "--years",
+        type=float,
+        default=None,
+        metavar="Y",
+        help="episode horizon in service years (default: the env config's)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="W",
+        help="parallel processes / Ray CPUs (default: the number of CPU cores)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local processes (default) or Ray (optional extra: pip install 'track-env[ray]')",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results", "evaluate"),
+        metavar="DIR",
+        help="output folder (default: results/evaluate)",
+    )
+    p.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress bar (it is shown only on a terminal anyway)",
+    )
+
+
+def _env_factory(args: argparse.Namespace) -> Any:
+    from agents.episodes import EnvFactory  # noqa: PLC0415
+
+    positive_years(args.years)
+    at_least(args.workers, 1, "--workers")
+    factory = EnvFactory(config=args.env_config, numerics=args.numerics, horizon_years=args.years)
+    factory.env_config()  # a bad config name fails here, as a ConfigError
+    return factory
+
+
+def add_evaluate(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``track-env evaluate`` (its command: :func:`_cmd_evaluate`)."""
+    p = subparsers.add_parser(
+        "evaluate",
+        help="compare maintenance policies (rules, saved agents) on the same seeded episodes",
+        # a description is printed as written (argparse %-formats only help strings)
+        description="Run every policy on the same evaluation episodes (reset(seed=s), "
+        "s = --seed-start …), in parallel; print and write a table of mean ± 95 % CI per "
+        "metric (table.md, table.csv), the episodes (episodes.csv, episodes.json) and figures "
+        "(comparison.png, interventions.png). Rules by name use the parameters in "
+        "DIR/tuned_rules.json when it exists (see tune-rules), else their defaults.",
+    )
+    p.add_argument(
+        "--policies",
+        required=True,
+        metavar="LIST",
+        help="comma-separated: do_nothing, threshold, periodic and/or paths of saved "
+        "PPO/MaskablePPO models (.zip; a vecnormalize.pkl beside one is used)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=20,
+        metavar="N",
+        help="episodes per policy (default: 20; the table's 95 %% CI needs ≥ 2)",
+    )
+    p.add_argument(
+        "--seed-start",
+        type=int,
+        default=100_000,
+        metavar="S",
+        help="first evaluation seed, ≥ 100000 (below are training seeds; default: 100000)",
+    )
+    _add_env_arguments(p)
+    p.add_argument(
+        "--plot-policy",
+        default=None,
+        metavar="NAME",
+        help="policy of interventions.png (default: the first that is not do_nothing)",
+    )
+    p.add_argument(
+        "--plot-seed",
+        type=int,
+        default=None,
+        metavar="S",
+        help="episode of interventions.png (default: the first seed)",
+    )
+    p.set_defaults(func=_cmd_evaluate)
+
+
+def _evaluation_inputs(args: argparse.Namespace) -> tuple[Any, list[int], dict[str, Any], dict]:
+    """(env factory, seeds, policies, tuned parameters), all checked."""
+    from agents.evaluate import TUNED_RULES_FILE, load_tuned_rules, policies_from_names  # noqa: PLC0415
+    from agents.seeds import evaluation_seeds  # noqa: PLC0415
+
+    at_least(args.seeds, 1, "--seeds")
+    factory = _env_factory(args)
+    try:
+        seeds = evaluation_seeds(args.seeds, args.seed_start)
+        tuned_path = args.out / TUNED_RULES_FILE
+        tuned = load_tuned_rules(tuned_path)
+        policies = policies_from_names(args.policies.split(","), tuned)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    if args.plot_policy is not None and args.plot_policy not in policies:
+        raise UsageError(f"--plot-policy {args.plot_policy}: not one of {', '.join(policies)}")
+    if args.plot_seed is not None and args.plot_seed not in seeds:
+        raise UsageError(f"--plot-seed {args.plot_seed}: not one of the evaluation seeds")
+    for kind in sorted(set(tuned) & set(policies)):
+        print(f"{kind}: tuned parameters {tuned[kind]} from {tuned_path}", file=sys.stderr)
+    return factory, seeds, policies, tuned
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from agents.evaluate import evaluate  # noqa: PLC0415
+    from agents.report import write_outputs  # noqa: PLC0415
+    from track_env.io.results import git_commit  # noqa: PLC0415
+
+    factory, seeds, policies, _ = _evaluation_inputs(args)
+    workers = args.workers
+    print(
+        f"{len(policies)} policies × {len(seeds)} episodes, {args.numerics} numerics, "
+        f"{args.backend} backend, {workers or os.cpu_count()} workers…",
+        file=sys.stderr,
+    )
+    t0 = time.perf_counter()
+    try:
+        with _progress(args, len(policies) * len(seeds), "evaluate") as bar:
+            results = evaluate(
+                policies, seeds, factory, workers=workers, backend=args.backend, progress=bar.update
+            )
+    except RuntimeError as exc:
+        raise CommandError(str(exc)) from exc
+    wall = time.perf_counter() - t0
+    cfg = factory.env_config()
+    meta = {
+        "policies": {
+            k: (v if isinstance(v, str) else dataclasses.asdict(v)) for k, v in policies.items()
+        },
+        "seeds": seeds,
+        "env": {"config": cfg.name, "numerics": args.numerics, "horizon_years": cfg.horizon_years},
+        "backend": args.backend,
+        "workers": workers,
+        "wall_time_s": wall,
+        "command_line": command_line(args),
+        "git_commit": git_commit(),
+    }
+    paths = write_outputs(results, args.out, args.plot_policy, args.plot_seed, meta)
+    print(results.markdown())
+    print(f"wall {wall:.1f} s")
+    for path in paths:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def add_tune_rules(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``track-env tune-rules`` (its command: :func:`_cmd_tune_rules`)."""
+    p = subparsers.add_parser(
+        "tune-rules",
+        help="grid-search the rules' parameters on training seeds → tuned_rules.json",
+        description="Pick the threshold and periodic rules' parameters by mean return on "
+        "training episodes (seeds --train-seed-start …, all below 10000: never the "
+        "evaluation seeds) over the grids of agents.tuning.DEFAULT_GRIDS; writes "
+        "DIR/tuned_rules.json, which `track-env evaluate --out DIR` then uses.",
+    )
+    p.add_argument(
+        "--rules",
+        default="threshold,periodic",
+        metavar="LIST",
+        help="comma-separated rules to tune (default: threshold,periodic)",
+    )
+    p.add_argument(
+        "--train-seeds",
+        type=int,
+        default=10,
+        metavar="N",
+        help="training episodes per grid point (default: 10; a 95 %% CI needs ≥ 2)",
+    )
+    p.add_argument(
+        "--train-seed-start",
+        type=int,
+        default=0,
+        metavar="S",
+        help="first training seed (default: 0; all seeds must be < 10000)",
+    )
+    _add_env_arguments(p)
+    p.set_defaults(func=_cmd_tune_rules)
+
+
+def _tune_line(row: dict[str, Any]) -> str:
+    """One grid point: ``mean ± 95 % half-width``, or ``(n=1, no CI)`` for one seed."""
+    from agents.stats import MetricSummary  # noqa: PLC0415
+
+    n = int(row.get("n", 0))
+    s = MetricSummary(n, row["mean_return"], float("nan"), row["ci95"])
+    return f"  {row['params']}  {s.text('{:.4g}')}"
+
+
+def _cmd_tune_rules(args: argparse.Namespace) -> int:
+    from agents.seeds import training_seeds  # noqa: PLC0415
+    from agents.tuning import DEFAULT_GRIDS, tune_rules_to_file  # noqa: PLC0415
+
+    at_least(args.train_seeds, 1, "--train-seeds")
+    kinds = [k.strip() for k in args.rules.split(",") if k.strip()]
+    t0 = time.perf_counter()
+    factory = _env_factory(args)
+    try:
+        seeds = training_seeds(args.train_seeds, args.train_seed_start)
+        # episodes to run: every grid point of every rule on every seed
+        n_points = sum(
+            math.prod(len(v) for v in DEFAULT_GRIDS[k].values())
+            for k in kinds
+            if k in DEFAULT_GRIDS
+        )
+        with _progress(args, n_points * len(seeds), "tune-rules") as bar:
+            path, data = tune_rules_to_file(
+                kinds,
+                seeds,
+                factory,
+                args.out,
+                workers=args.workers,
+                backend=args.backend,
+                progress=bar.update,
+            )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    except RuntimeError as exc:
+        raise CommandError(str(exc)) from exc
+    for kind, entry in data["rules"].items():
+        print(f"{kind}: best {entry['params']} (mean return {entry['mean_return']:.4g})")
+        for row in entry["table"]:
+            print(_tune_line(row))
+    print(f"wall {time.perf_counter() - t0:.1f} s")
+    print(f"wrote {path}")
+    return EXIT_OK
