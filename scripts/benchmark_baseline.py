@@ -24,8 +24,9 @@ import time
 from pathlib import Path
 
 from track_env.baseline import run_baseline
-from track_env.io.results import RunFolder
-from track_env.physics import TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.io.results import RunFolder, atomic_write_json, jsonable
+from track_env.physics import TrackSystem
 
 FAST_TARGET_S = 60.0
 """Largest acceptable wall time of the fast 30-year baseline [s]."""
@@ -119,7 +120,8 @@ def main() -> None:
     )
     args = parser.parse_args()
     out = benchmark(args.scenario, args.years)
-    blob = json.dumps(out, indent=2)
+    # strict JSON: a non-finite number (e.g. an inf relative change) is written as null
+    blob = json.dumps(jsonable(out), indent=2, allow_nan=False)
     if args.json == "-":
         print(blob)
         return
@@ -139,7 +141,7 @@ def main() -> None:
         print(f"  fast vs full, final {k}: {100 * v:+.2f} %")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(blob)
+        atomic_write_json(Path(args.json), out)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Convergence of the long-term loop in the settlement threshold (MODEL.md §1).
+"""Convergence of the long-term loop in the settlement threshold (physics/README.md §1).
 
 Runs the no-maintenance loop (``LongTermSimulation`` directly, no output folder) of one
 scenario with the largest settlement increment per iteration set to 0.2, 0.1, 0.05 and
@@ -23,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from track_env.physics import TrackSystem, load_config
+from track_env.io.config_loader import load_config
+from track_env.io.results import atomic_write_json, jsonable
+from track_env.physics import TrackSystem
 from track_env.physics.longterm import LongTermSimulation
 
 THRESHOLDS_MM = (0.2, 0.1, 0.05, 0.025)
@@ -196,14 +198,15 @@ def main() -> None:
     )
     args = parser.parse_args()
     out = study(args.scenario, args.numerics, args.years)
-    blob = json.dumps(out, indent=2)
+    # strict JSON: a non-finite number (e.g. an inf relative change) is written as null
+    blob = json.dumps(jsonable(out), indent=2, allow_nan=False)
     if args.json == "-":
         print(blob)
         return
     print(report(out))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(blob)
+        atomic_write_json(Path(args.json), out)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,27 @@
-"""Command line: ``track-env pass`` / ``track-env configs`` run in-process."""
+"""Command line: ``track-env pass`` / ``configs``, and what main does for every command."""
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
+import os
+import shlex
+import subprocess
+import sys
 
 import pytest
 
-from track_env.cli import main
-from track_env.io.config_loader import from_mapping
-from track_env.physics import ScenarioConfig, load_config
+import track_env.baseline
+from track_env.cli import CommandError, configs, main
+from track_env.io.config_loader import (
+    CONFIG_KINDS,
+    config_path,
+    config_summary,
+    from_mapping,
+    list_configs,
+    load_config,
+)
+from track_env.physics import ScenarioConfig
 
 EXPECTED_INDICES = {
     "static_wheel_load_kN",
@@ -117,8 +130,138 @@ def test_help_returns_zero(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_configs(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["configs"]) == 0
-    out = capsys.readouterr().out
-    assert "  cosine_l20m_a10mm" in out.splitlines()
-    for kind in ("scenarios:", "vehicles:", "tracks:", "numerics:"):
-        assert kind in out
-    assert "  fast" in out.splitlines()
+    lines = capsys.readouterr().out.splitlines()
+    for kind in CONFIG_KINDS:
+        assert f"{kind}:" in lines, kind
+        names = list_configs(kind)
+        assert names, kind  # every kind ships at least one file
+        start = lines.index(f"{kind}:") + 1
+        block = lines[start : start + len(names)]
+        for name, line in zip(names, block, strict=True):
+            assert line.split()[0] == name
+            # each name carries its file's first comment line
+            summary = config_summary(config_path(kind, name))
+            if summary:
+                assert line.rstrip().endswith(summary), (kind, name)
+    assert any(line.split()[:1] == ["cosine_l20m_a10mm"] for line in lines)
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"track-env {importlib.metadata.version('track-env')}"
+
+
+def _child(*argv: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "track_env.cli", *argv],
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+def _lines(stderr: str) -> list[str]:
+    """stderr as lines (a plug-in group that fails to load would add a warning line)."""
+    return stderr.splitlines()
+
+
+def test_closed_stdout_is_silent() -> None:
+    """`track-env configs | head -1`: the reader is gone before the writer writes."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    child = _child("configs", stdout=write_end)
+    os.close(write_end)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 141
+    assert "Traceback" not in err and "BrokenPipe" not in err and "Exception" not in err
+    assert _lines(err) == []
+
+
+def test_pipe_into_head_prints_one_line() -> None:
+    shell = f"{shlex.quote(sys.executable)} -m track_env.cli configs | head -1"
+    out = subprocess.run(["bash", "-c", shell], capture_output=True, text=True, timeout=60)
+    assert out.stdout.startswith("configs folder: ") and out.stdout.count("\n") == 1
+    assert _lines(out.stderr) == []
+
+
+def _raise(exc: BaseException):
+    def fail(*args, **kwargs):
+        raise exc
+
+    return fail
+
+
+def test_ctrl_c_without_resume(monkeypatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(configs, "configs_text", _raise(KeyboardInterrupt()))
+    assert main(["configs"]) == 130
+    captured = capsys.readouterr()
+    assert _lines(captured.err) == ["track-env: interrupted"]
+
+
+def test_ctrl_c_with_resume(tmp_path, monkeypatch, capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setattr(track_env.baseline, "run_baseline", _raise(KeyboardInterrupt()))
+    argv = ["baseline", "--config", "cosine_l10m_a20mm", "--numerics", "fast"]
+    assert main([*argv, "--years", "0.01", "--out", str(tmp_path / "run")]) == 130
+    assert _lines(capsys.readouterr().err) == ["track-env: interrupted; continue with --resume"]
+
+
+@pytest.mark.parametrize(
+    ("exc", "code", "needle"),
+    [
+        (CommandError("no such run folder"), 1, "no such run folder"),
+        (CommandError("bad --out", 2), 2, "bad --out"),
+        (ValueError("settlement [m]: 3 outside\n|s| ≤ 0.5"), 2, "3 outside |s| ≤ 0.5"),
+        (PermissionError(13, "Permission denied", "/x"), 1, "Permission denied"),
+    ],
+)
+def test_command_failures_are_one_line(monkeypatch, capsys, exc, code, needle) -> None:
+    monkeypatch.setattr(configs, "configs_text", _raise(exc))
+    assert main(["configs"]) == code
+    err = _lines(capsys.readouterr().err)
+    assert len(err) == 1 and err[0].startswith("track-env: error: ") and needle in err[0]
+
+
+class _EntryPoint:
+    def __init__(self, name: str, load) -> None:
+        self.name, self.value, self._load = name, f"fake.{name}:register", load
+
+    def load(self):
+        return self._load()
+
+
+def _plugins(monkeypatch, *eps: _EntryPoint) -> None:
+    def entry_points(*, group: str):
+        assert group == "track_env.commands"
+        return list(eps)
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+
+
+def test_plugged_in_command_runs(monkeypatch, capsys: pytest.CaptureFixture[str]) -> None:
+    def register(subparsers) -> None:
+        p = subparsers.add_parser("hello", help="say hello")
+        p.add_argument("--resume", action="store_true")
+        p.set_defaults(func=lambda args: print(f"hello {args.resume}") or 0)
+
+    _plugins(monkeypatch, _EntryPoint("greet", lambda: register))
+    assert main(["hello", "--resume"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "hello True\n" and captured.err == ""
+    assert main(["--help"]) == 0
+    assert "hello" in capsys.readouterr().out
+
+
+def test_broken_plugin_warns_and_core_still_works(monkeypatch, capsys) -> None:
+    _plugins(monkeypatch, _EntryPoint("broken", _raise(ImportError("No module named 'fake'"))))
+    assert main(["--version"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        "track-env: warning: commands 'broken' (fake.broken:register) not available: "
+        "No module named 'fake'"
+    ]
+
+
+def test_plugin_bug_is_not_hidden(monkeypatch) -> None:
+    _plugins(monkeypatch, _EntryPoint("buggy", _raise(ZeroDivisionError("bug"))))
+    with pytest.raises(ZeroDivisionError):
+        main(["--version"])

@@ -5,14 +5,19 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 
-from track_env.baseline import run_baseline
-from track_env.cli import BASELINE_TABLE, main
+from track_env.baseline import RunExistsError, run_baseline
+from track_env.cli import main
+from track_env.cli.baseline import BASELINE_TABLE
+from track_env.io.config_loader import load_config
 from track_env.io.results import RunFolder
-from track_env.physics import load_config
 
 SCENARIO = "cosine_l10m_a20mm"
 YEARS = "0.05"
@@ -98,14 +103,35 @@ def test_baseline_json(run: tuple[Path, dict, str]) -> None:
     assert set(data["initial"]) == keys and set(data["final"]) == keys
     assert all(isinstance(v, float) for v in data["final"].values())
     assert data["final"]["reference_settlement_mm"] > data["initial"]["reference_settlement_mm"]
+    for when in ("initial", "final"):  # surveyed = relative + uniform, never negative
+        v = data[when]
+        assert v["max_surveyed_settlement_mm"] == pytest.approx(
+            v["max_relative_settlement_mm"] + v["reference_settlement_mm"]
+        )
+        assert v["max_surveyed_settlement_mm"] >= 0.0
+    # the trough's depth below the line falls, yet the surveyed maximum only grows
+    ini, fin = data["initial"], data["final"]
+    assert fin["max_relative_settlement_mm"] < ini["max_relative_settlement_mm"]
+    assert fin["max_surveyed_settlement_mm"] > ini["max_surveyed_settlement_mm"]
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert data["final"]["max_surveyed_settlement_mm"] == summary["max_surveyed_settlement_mm"]
     final_force = data["final"]["wheel_rail_force_max_kN"]
     assert data["final_indices"]["wheel_rail_force_max_kN"] == final_force
     assert [Path(p).name for p in data["plots"]] == list(PNGS)
     assert "%" in err and "it=" in err  # the progress bar went to stderr
 
 
-def test_baseline_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(_argv(tmp_path / "run")) == 0
+def test_baseline_table_overwrites_when_asked(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    (out / "profiles").mkdir(parents=True)
+    (out / "run.json").write_text('{"fingerprint": "stale"}', encoding="utf-8")
+    (out / "iterations.csv").write_text("iteration,years\n1,99.0\n", encoding="utf-8")
+    (out / "profiles" / "iter_99999.npz").write_bytes(b"stale")
+    assert main(_argv(out, "--overwrite")) == 0
+    assert not (out / "profiles" / "iter_99999.npz").exists()
+    assert RunFolder(out).rows()[-1]["years"] == pytest.approx(0.05)
     out = capsys.readouterr().out
     header, columns, *rest = out.splitlines()
     assert SCENARIO in header and "finished" in header and "iterations" in header
@@ -172,3 +198,60 @@ def test_baseline_unknown_config(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("track-env: error:")
+
+
+def test_refuses_to_overwrite_a_run(run_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    before = {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()}
+    assert main(_argv(run_dir)) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("track-env: error:")
+    assert str(run_dir) in err[0] and "--resume" in err[0] and "--overwrite" in err[0]
+    assert {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()} == before
+
+
+@pytest.mark.parametrize("state", ["missing", "empty"])
+def test_resume_needs_a_run(tmp_path: Path, state: str, capsys) -> None:
+    out = tmp_path / "run"
+    if state == "empty":
+        out.mkdir()
+    assert main(_argv(out, "--resume")) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("track-env: error: --resume:")
+    assert "nothing to resume" in err[0] and str(out) in err[0]
+    assert ("does not exist" in err[0]) == (state == "missing")
+    assert not (out / "run.json").exists()  # nothing was started
+
+
+def test_resume_and_overwrite_exclude_each_other(tmp_path: Path, capsys) -> None:
+    assert main(_argv(tmp_path / "run", "--resume", "--overwrite")) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_library_refuses_too(run_dir: Path, tmp_path: Path) -> None:
+    config = load_config(SCENARIO, numerics="fast")
+    with pytest.raises(RunExistsError, match="finished iteration"):
+        run_baseline(config, run_dir, years=float(YEARS))
+    with pytest.raises(FileNotFoundError, match="nothing to resume"):
+        run_baseline(config, tmp_path / "none", years=float(YEARS), resume=True)
+
+
+@pytest.mark.slow
+def test_sigint_ends_with_one_line_and_resumes(tmp_path: Path) -> None:
+    """A real Ctrl-C in a running baseline: one line, exit 130, and --resume finishes it."""
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "track_env.cli", *_argv(out, years="0.5")]
+    child = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "checkpoint.npz").is_file():  # interrupt mid-run, after an iteration
+        assert child.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.startswith("track-env:")]
+    assert lines[-1] == "track-env: interrupted; continue with --resume"
+    done = subprocess.run([*argv, "--resume", "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["finished"] is True and data["resumed_from"] >= 1

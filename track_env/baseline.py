@@ -25,9 +25,35 @@ from track_env.io.results import (
     git_commit,
 )
 from track_env.physics.longterm import IterationRecord, LongTermSimulation, LongTermState
-from track_env.physics.params import ConfigError, ScenarioConfig
+from track_env.physics.params import ScenarioConfig
+from track_env.physics.validation import ConfigError
 
 logger = logging.getLogger(__name__)
+
+
+class RunExistsError(FileExistsError):
+    """The output folder already holds a run and neither resume nor overwrite was asked for.
+
+    Attributes:
+        folder: the folder.
+        reason: what was found there (e.g. "12 finished iterations").
+    """
+
+    def __init__(self, folder: Path, reason: str) -> None:
+        super().__init__(f"{folder} already holds a run ({reason})")
+        self.folder = folder
+        self.reason = reason
+
+
+def _existing_run(folder: RunFolder) -> str | None:
+    """What in ``folder`` shows an earlier run, or ``None`` when it holds none."""
+    n_rows = len(folder.rows())
+    if n_rows:
+        return f"{n_rows} finished iteration{'s' if n_rows != 1 else ''}"
+    for path in (folder.checkpoint, folder.run_file, folder.summary):
+        if path.is_file():
+            return path.name
+    return None
 
 
 @dataclass(frozen=True)
@@ -93,6 +119,7 @@ def run_baseline(
     *,
     years: float | None = None,
     resume: bool = False,
+    overwrite: bool = False,
     progress: Callable[[IterationRecord], None] | None = None,
     stop_after: int | None = None,
 ) -> BaselineOutcome:
@@ -103,17 +130,32 @@ def run_baseline(
         out_dir: output folder (created).
         years: horizon in years (default: the config's ``longterm.loop.horizon_years``).
         resume: continue from the folder's checkpoint if its run had the same settings.
+        overwrite: replace a run already in the folder (without it, and without ``resume``,
+            a folder holding a run is refused).
         progress: called with every finished iteration's record.
         stop_after: stop after this many iterations in this call (partial runs, tests).
+
+    Raises:
+        RunExistsError: the folder holds a run and neither ``resume`` nor ``overwrite``.
+        FileNotFoundError: ``resume`` but the folder has no checkpoint to continue from.
+        ConfigError: ``resume`` but the folder's run had other settings.
     """
     t0 = time.perf_counter()
+    folder = RunFolder(out_dir)
+    # refuse before building the simulation (its reference pass takes seconds)
+    if resume and not folder.checkpoint.is_file():
+        found = "does not exist" if not folder.path.exists() else "has no checkpoint.npz"
+        raise FileNotFoundError(
+            f"{folder.path} {found}: nothing to resume (start a fresh run without resume)"
+        )
+    if not resume and not overwrite and (found := _existing_run(folder)) is not None:
+        raise RunExistsError(folder.path, found)
     sim = LongTermSimulation(config)
     horizon = sim.params.loop.horizon_years if years is None else float(years)
     fingerprint = config_fingerprint(config, years=horizon)
-    folder = RunFolder(out_dir)
     state: LongTermState | None = None
     resumed_from = 0
-    if resume and folder.checkpoint.is_file():
+    if resume:
         state, saved = _load_state(folder)
         if saved != fingerprint or folder.fingerprint() != fingerprint:
             raise ConfigError(
@@ -174,6 +216,8 @@ def _write_summary(
     final: dict[str, float] | None = None,
 ) -> None:
     rows = folder.rows()
+    reference = sim.reference_settlement(state)
+    relative_max = float(np.max(sim.settlement(state)))
     summary: dict[str, Any] = {
         "scenario": sim.config.name,
         "numerics": sim.config.numerics.name,
@@ -183,8 +227,11 @@ def _write_summary(
         "years": sim.years(state.passes),
         "passes": state.passes,
         "reference_stress_kPa": sim.reference_stress / 1e3,
-        "reference_settlement_mm": sim.reference_settlement(state) * 1e3,
-        "max_settlement_mm": float(np.max(sim.settlement(state))) * 1e3,
+        # the model profile is relative to the undisturbed line; a surveyor measures it plus
+        # the line's uniform settlement (the relative maximum can fall while all settle)
+        "reference_settlement_mm": reference * 1e3,
+        "max_relative_settlement_mm": relative_max * 1e3,
+        "max_surveyed_settlement_mm": (relative_max + reference) * 1e3,
         "initial_indices": {k[5:]: v for k, v in rows[0].items() if k.startswith("pass_")}
         if rows
         else {},

@@ -15,6 +15,7 @@ import dataclasses
 import hashlib
 import io
 import json
+import math
 import os
 import subprocess
 import sys
@@ -33,19 +34,24 @@ def config_fingerprint(config: Any, **extra: Any) -> str:
 
 
 def git_commit() -> str | None:
-    """The current git commit of the working directory's repository, if any."""
+    """``git rev-parse HEAD`` of the repository holding this package's source, or ``None``.
+
+    ``None`` when git is missing, the package is installed outside a repository, or git
+    fails or takes over 10 s; a result file then records ``"git_commit": null``.
+    """
     try:
         out = subprocess.run(
             ["git", "rev-parse", "HEAD"],
             capture_output=True,
             text=True,
-            timeout=5,
-            cwd=Path(__file__).parent,
-            check=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+            check=False,
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None
+    commit = out.stdout.strip()
+    return commit if out.returncode == 0 and commit else None
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -58,9 +64,47 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def atomic_write_json(path: Path, obj: Any) -> None:
-    """Write JSON atomically (non-finite floats become null)."""
-    atomic_write_bytes(path, json.dumps(_finite(obj), indent=2).encode())
+def atomic_write_json(path: str | Path, obj: Any) -> None:
+    """Write ``obj`` as strict JSON to ``path`` atomically (temporary file, then rename).
+
+    Strict: NaN and ±inf become ``null`` (JSON has neither; Python's default writes the
+    invalid tokens ``NaN``/``Infinity``), and the text is made with ``allow_nan=False`` so
+    nothing non-finite can slip through. Numpy scalars and arrays, tuples and paths are
+    converted by :func:`jsonable`.
+
+    Args:
+        path: the file to write; its folder must exist.
+        obj: a JSON-like value (dicts with string keys, lists, numbers, strings, None).
+
+    Raises:
+        TypeError: ``obj`` holds a value JSON cannot represent (e.g. a set or an object).
+    """
+    text = json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n"
+    atomic_write_bytes(Path(path), text.encode("utf-8"))
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` with non-finite floats as ``None`` and numpy values as Python ones.
+
+    Dicts, lists and tuples are converted recursively (tuples become lists), numpy arrays
+    become nested lists, numpy scalars Python scalars, :class:`~pathlib.Path` a string.
+    """
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, float | np.floating):
+        value = float(obj)
+        return value if math.isfinite(value) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, dict):
+        return {k: jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
 
 
 def atomic_write_npz(path: Path, **arrays: np.ndarray) -> None:
@@ -68,20 +112,6 @@ def atomic_write_npz(path: Path, **arrays: np.ndarray) -> None:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
-
-
-def _finite(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, np.floating):
-        return _finite(float(obj))
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 class RunFolder:

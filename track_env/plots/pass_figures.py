@@ -2,9 +2,7 @@
 
 Each function takes a :class:`~track_env.physics.PassResult` (optionally the
 :class:`~track_env.physics.ScenarioConfig`, for the title) and an output folder, writes one
-PNG there (created if missing) and returns its path. Figures are built with
-:class:`matplotlib.figure.Figure` on an Agg canvas, so nothing touches pyplot's global state
-or needs a screen, and importing this module does not change the user's matplotlib backend.
+PNG there (created if missing) and returns its path (see :mod:`track_env.plots.figure`).
 
 Sign convention of the model: vertical displacement is downward positive; the profile figure
 inverts its y axis so that down is drawn down.
@@ -16,15 +14,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from track_env.plots.figure import WINDOW_STYLE, mark_window, new_figure, save
 
 if TYPE_CHECKING:
     from track_env.physics import PassResult, ScenarioConfig
 
 __all__ = [
-    "DPI",
     "ENVELOPES_PNG",
     "STATIC_PROFILE_PNG",
     "WHEEL_FORCES_PNG",
@@ -32,10 +29,8 @@ __all__ = [
     "plot_pass",
     "plot_static_profile",
     "plot_wheel_forces",
+    "static_profile_figure",
 ]
-
-DPI = 120
-"""Resolution of the written PNGs [dots per inch]."""
 
 WHEEL_FORCES_PNG = "wheel_forces.png"
 """File name written by :func:`plot_wheel_forces`."""
@@ -46,38 +41,17 @@ STATIC_PROFILE_PNG = "static_profile.png"
 ENVELOPES_PNG = "envelopes.png"
 """File name written by :func:`plot_envelopes`."""
 
-_WINDOW_STYLE = {"color": "0.85", "zorder": 0}
 
-
-def _title(result: PassResult, config: ScenarioConfig | None, what: str) -> str:
-    """Figure title: what is shown, the scenario (if known) and the speed."""
+def _title(
+    result: PassResult, config: ScenarioConfig | None, what: str, *, speed: bool = True
+) -> str:
+    """Figure title: what is shown, the scenario (if known) and, for the pass, the speed."""
     parts = [what]
     if config is not None:
         parts.append(f"{config.name} ({config.numerics.name} numerics)")
-    parts.append(f"{result.speed_kmh:g} km/h")
+    if speed:
+        parts.append(f"{result.speed_kmh:g} km/h")
     return " — ".join(parts)
-
-
-def _new_figure(rows: int, height: float) -> tuple[Figure, list[Axes]]:
-    """A figure on an Agg canvas with ``rows`` stacked axes sharing x."""
-    fig = Figure(figsize=(10.0, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
-    return fig, list(axes)
-
-
-def _save(fig: Figure, out_dir: str | Path, name: str) -> Path:
-    """Write ``fig`` as ``out_dir/name`` (creating the folder) and return the path."""
-    folder = Path(out_dir)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / name
-    fig.savefig(path, dpi=DPI)
-    return path
-
-
-def _mark_window(ax: Axes, window: tuple[float, float], *, label: bool) -> None:
-    """Shade the evaluation window [m] on an axis whose x is the track position."""
-    ax.axvspan(window[0], window[1], label="evaluation window" if label else None, **_WINDOW_STYLE)
 
 
 def plot_wheel_forces(
@@ -106,7 +80,7 @@ def plot_wheel_forces(
     t = np.asarray(h["time_s"])
     forces_kn = np.asarray(h["wheel_rail_force_N"]) / 1e3
     acc = np.asarray(h["carbody_acceleration_ms2"])
-    fig, (ax_f, ax_a) = _new_figure(2, 6.5)
+    fig, (ax_f, ax_a) = new_figure(2, 6.5)
 
     x_front = np.asarray(h["x_front_m"])
     if len(t) > 1 and np.all(np.diff(x_front) > 0):
@@ -114,7 +88,7 @@ def plot_wheel_forces(
         if t1 > t0:
             for ax, lab in ((ax_f, True), (ax_a, False)):
                 ax.axvspan(
-                    t0, t1, label="front wheelset in window" if lab else None, **_WINDOW_STYLE
+                    t0, t1, label="front wheelset in window" if lab else None, **WINDOW_STYLE
                 )
 
     for j in range(forces_kn.shape[1]):
@@ -139,18 +113,71 @@ def plot_wheel_forces(
     ax_a.grid(True, alpha=0.3)
     if len(t) > 1:
         ax_a.set_xlim(t[0], t[-1])
-    return _save(fig, out_dir, WHEEL_FORCES_PNG)
+    return save(fig, out_dir, WHEEL_FORCES_PNG)
+
+
+def static_profile_figure(result: PassResult, config: ScenarioConfig | None = None) -> Figure:
+    """The figure of :func:`plot_static_profile`, not written."""
+    e = result.envelopes
+    xs = np.asarray(e["spring_x_m"])
+    xf = np.asarray(e["fastener_x_m"])
+    settle = np.asarray(e["settlement_m"]) * 1e3
+    rail = np.asarray(e["static_rail_m"]) * 1e3
+    slab = np.asarray(e["static_slab_m"]) * 1e3
+    gap = np.asarray(e["static_gap_m"]) * 1e3
+    lost = gap > 0.0
+    fig, (ax_p, ax_r, ax_g) = new_figure(3, 8.0)
+    for ax, lab in ((ax_p, True), (ax_r, False), (ax_g, False)):
+        mark_window(ax, result.window, label=lab)
+
+    ax_p.plot(xs, settle, color="tab:brown", lw=1.5, label="settlement s(x)")
+    ax_p.plot(xs, slab, color="tab:blue", lw=1.0, ls="--", label="concrete layer (static)")
+    if np.any(lost):
+        ax_p.fill_between(
+            xs, slab, settle, where=lost, color="tab:orange", alpha=0.5, label="gap (contact lost)"
+        )
+    ax_p.invert_yaxis()
+    ax_p.set_ylabel("displacement [mm]\n(downward positive,\ndown is down)")
+    ax_p.legend(loc="best", fontsize="small")
+    ax_p.grid(True, alpha=0.3)
+    ax_p.set_title(_title(result, config, "Static state under self-weight", speed=False))
+
+    # the layer is given at the springs; the rail at the fasteners
+    compression = rail - np.interp(xf, xs, slab)
+    ax_r.plot(xf, compression, color="tab:red", lw=1.0, label="rail − concrete layer")
+    ax_r.axhline(0.0, color="k", lw=0.5)
+    ax_r.invert_yaxis()
+    ax_r.set_ylabel("rail relative to layer [mm]\n(fastener compression,\ndownward positive)")
+    ax_r.legend(loc="best", fontsize="small")
+    ax_r.grid(True, alpha=0.3)
+
+    ax_g.fill_between(xs, 0.0, gap, color="tab:orange", alpha=0.7, step="mid")
+    ax_g.plot(xs, gap, color="tab:orange", lw=1.0, drawstyle="steps-mid")
+    ax_g.set_ylim(bottom=0.0, top=max(float(np.max(gap, initial=0.0)) * 1.1, 1e-3))
+    ax_g.set_ylabel("gap layer–subgrade [mm]")
+    ax_g.set_xlabel("position along the track x [m]")
+    ax_g.grid(True, alpha=0.3)
+    ax_g.set_xlim(min(xs[0], xf[0]), max(xs[-1], xf[-1]))
+    return fig
 
 
 def plot_static_profile(
     result: PassResult, out_dir: str | Path, config: ScenarioConfig | None = None
 ) -> Path:
-    """Settlement and static rail / concrete-layer profiles along the track, with the gap.
+    """The static state under self-weight along the track: layer, rail, gap (three panels).
 
-    Top panel: settlement s(x), static rail and concrete-layer (slab) displacement [mm],
-    downward positive and drawn with the y axis inverted (down is down); where the layer has
-    lost contact, the gap between layer and settled subgrade is shaded. Bottom panel: the gap
-    itself [mm] (usually far smaller than the settlement, so it gets its own scale).
+    Settlement and layer displacement are ~10 mm while the rail sits a fraction of a
+    millimetre above the layer (the fastener compression), so one shared scale shows three
+    overlapping lines. Each panel therefore gets the scale of what it shows:
+
+    * top: settlement s(x) and the static concrete-layer (slab) displacement [mm], downward
+      positive with the y axis inverted (down is down); the gap between layer and settled
+      subgrade is shaded where contact is lost;
+    * middle: the rail relative to the layer, rail − layer at each fastener [mm] (downward
+      positive: > 0 where the fastener is compressed);
+    * bottom: the gap layer–subgrade [mm].
+
+    The title names no speed: the static state does not depend on it.
 
     Args:
         result: the pass (uses ``envelopes`` ``spring_x_m``, ``fastener_x_m``,
@@ -162,39 +189,7 @@ def plot_static_profile(
     Returns:
         The path of the PNG.
     """
-    e = result.envelopes
-    xs = np.asarray(e["spring_x_m"])
-    xf = np.asarray(e["fastener_x_m"])
-    settle = np.asarray(e["settlement_m"]) * 1e3
-    rail = np.asarray(e["static_rail_m"]) * 1e3
-    slab = np.asarray(e["static_slab_m"]) * 1e3
-    gap = np.asarray(e["static_gap_m"]) * 1e3
-    lost = gap > 0.0
-    fig, (ax_p, ax_g) = _new_figure(2, 6.5)
-    for ax, lab in ((ax_p, True), (ax_g, False)):
-        _mark_window(ax, result.window, label=lab)
-
-    ax_p.plot(xs, settle, color="tab:brown", lw=1.5, label="settlement s(x)")
-    ax_p.plot(xf, rail, color="tab:red", lw=1.0, label="rail (static)")
-    ax_p.plot(xs, slab, color="tab:blue", lw=1.0, ls="--", label="concrete layer (static)")
-    if np.any(lost):
-        ax_p.fill_between(
-            xs, slab, settle, where=lost, color="tab:orange", alpha=0.5, label="gap (contact lost)"
-        )
-    ax_p.invert_yaxis()
-    ax_p.set_ylabel("vertical displacement [mm]\n(downward positive, down is down)")
-    ax_p.legend(loc="best", fontsize="small")
-    ax_p.grid(True, alpha=0.3)
-    ax_p.set_title(_title(result, config, "Static profile under self-weight"))
-
-    ax_g.fill_between(xs, 0.0, gap, color="tab:orange", alpha=0.7, step="mid")
-    ax_g.plot(xs, gap, color="tab:orange", lw=1.0, drawstyle="steps-mid")
-    ax_g.set_ylim(bottom=0.0, top=max(float(np.max(gap, initial=0.0)) * 1.1, 1e-3))
-    ax_g.set_ylabel("gap layer–subgrade [mm]")
-    ax_g.set_xlabel("position along the track x [m]")
-    ax_g.grid(True, alpha=0.3)
-    ax_g.set_xlim(min(xs[0], xf[0]), max(xs[-1], xf[-1]))
-    return _save(fig, out_dir, STATIC_PROFILE_PNG)
+    return save(static_profile_figure(result, config), out_dir, STATIC_PROFILE_PNG)
 
 
 def plot_envelopes(
@@ -222,9 +217,9 @@ def plot_envelopes(
     p_max = np.asarray(e["subgrade_pressure_max_Pa"]) / 1e3
     p_min = np.asarray(e["subgrade_pressure_min_Pa"]) / 1e3
     f_max = np.asarray(e["fastener_force_max_N"]) / 1e3
-    fig, (ax_p, ax_f) = _new_figure(2, 6.5)
+    fig, (ax_p, ax_f) = new_figure(2, 6.5)
     for ax, lab in ((ax_p, True), (ax_f, False)):
-        _mark_window(ax, result.window, label=lab)
+        mark_window(ax, result.window, label=lab)
 
     ax_p.fill_between(xs, p_min, p_max, color="tab:green", alpha=0.2)
     ax_p.plot(xs, p_max, color="tab:green", lw=1.2, label="max over the pass")
@@ -240,7 +235,7 @@ def plot_envelopes(
     ax_f.legend(loc="best", fontsize="small")
     ax_f.grid(True, alpha=0.3)
     ax_f.set_xlim(min(xs[0], xf[0]), max(xs[-1], xf[-1]))
-    return _save(fig, out_dir, ENVELOPES_PNG)
+    return save(fig, out_dir, ENVELOPES_PNG)
 
 
 def plot_pass(result: PassResult, config: ScenarioConfig | None, out_dir: str | Path) -> list[Path]:

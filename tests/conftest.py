@@ -1,0 +1,40 @@
+"""Shared fixtures: repository paths and cached physics systems.
+
+Building a :class:`TrackSystem` assembles modal matrices and compiles nothing, but the same few
+scenarios are built by many tests; one session-wide cache keeps them cheap. Tests must not mutate
+a cached system (its public API is read-only: conditions are new objects).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    """The repository root (holds README.md, configs/, scripts/)."""
+    return REPO_ROOT
+
+
+@cache
+def _system(scenario: str, numerics: str | None):
+    from track_env.io.config_loader import load_config  # noqa: PLC0415
+    from track_env.physics import TrackSystem  # noqa: PLC0415
+
+    return TrackSystem(load_config(scenario, numerics=numerics))
+
+
+@pytest.fixture(scope="session")
+def track_system() -> Callable[..., object]:
+    """``track_system(scenario, numerics="fast")`` → a cached :class:`TrackSystem`."""
+
+    def build(scenario: str, numerics: str | None = "fast"):
+        return _system(scenario, numerics)
+
+    return build
