@@ -1,17 +1,23 @@
 """Fast vs full numerics on the seven paper scenarios: headline indices of one pass, read only.
 
 For each scenario (flat and the six cosine settlement waves) runs one pass at 350 km/h with
-``numerics="full"`` and with ``"fast"``, and again with the fast preset's run-in raised
-(an overridden ``NumericsParams`` through ``dataclasses.replace``; ``configs/numerics/fast.yaml``
-is left alone), and reports the relative difference (fast − full) / |full| of every headline
-index and the seconds per pass. A last variant runs ``full`` with its settlement wave moved by
-less than half a spring bay to the position fast's wave has within a bay of the support grid
-(``full_at_fast_wave_phase``): it separates the run-in's start-up transient from the wave's
-place on the discrete supports. A study for issue 10 item 0 (bring ``fast`` within 5 % of
-``full``); the figures are printed, nothing is written.
+``numerics="full"`` and with ``"fast"`` (and, with ``--run-in``, with the fast preset's run-in
+raised through ``dataclasses.replace``; ``configs/numerics/fast.yaml`` is left alone), and
+reports the relative difference (fast − full) / |full| of every headline index and the seconds
+per pass. A last variant runs ``full`` with its settlement wave moved by less than half a spring
+bay to the position fast's wave has within a bay of the support grid
+(``full_at_fast_wave_phase``; no move since fast places its wave like full,
+``track_env.physics.layout.default_wave_centre``).
+
+``--phase-scan N`` adds, per cosine scenario, N passes of each preset with the wave moved by
+k/N of a bay (k = 0 … N−1): how much every index depends on where the wave starts within a bay
+of the discrete supports (``full`` range relative to its default position), and how far fast is
+from full at the same position. A study for issue 10 item 0 (``fast`` within 5 % of ``full``,
+asserted by ``tests/test_fast_vs_full.py``); the figures are printed, nothing is written.
 
     python scripts/fast_vs_full.py --json
     python scripts/fast_vs_full.py --run-in 10 20 30     # table
+    python scripts/fast_vs_full.py --phase-scan 8 --json
 """
 
 from __future__ import annotations
@@ -97,6 +103,41 @@ def _shift_to_phase(full_cfg: ScenarioConfig, fast_cfg: ScenarioConfig) -> float
     return d * full.layout.spring_spacing
 
 
+def phase_scan(speed_kmh: float, n_phases: int) -> dict:
+    """Indices of both presets with the wave moved by k/n of a bay; a JSON-ready dict.
+
+    Per scenario and index: ``full_rel_range`` (max − min over the phases) / |full at the
+    default position|, the same for fast, and ``fast_vs_full_max_rel`` — the largest
+    |fast − full| / |full| over the phases, each preset's wave at the same place on its grid.
+    """
+    out: dict = {"n_phases": n_phases, "scenarios": {}}
+    for name in SCENARIOS[1:]:
+        runs = {}
+        for preset in ("full", "fast"):
+            cfg = load_config(name, numerics=preset)
+            d = TrackSystem(cfg).layout.spring_spacing
+            runs[preset] = [
+                _pass(cfg, speed_kmh, 1, wave_shift=k * d / n_phases)["indices"]
+                for k in range(n_phases)
+            ]
+        table = {}
+        for key in HEADLINE:
+            full = [r[key] for r in runs["full"]]
+            fast = [r[key] for r in runs["fast"]]
+            ref = abs(full[0])
+            table[key] = {
+                "full_min": min(full),
+                "full_max": max(full),
+                "full_rel_range": (max(full) - min(full)) / ref,
+                "fast_rel_range": (max(fast) - min(fast)) / ref,
+                "fast_vs_full_max_rel": max(
+                    abs(a - b) / abs(b) for a, b in zip(fast, full, strict=True)
+                ),
+            }
+        out["scenarios"][name] = table
+    return out
+
+
 def _with_run_in(cfg: ScenarioConfig, run_in: float) -> ScenarioConfig:
     return cfg.replace(numerics=dataclasses.replace(cfg.numerics, run_in=run_in))
 
@@ -148,16 +189,33 @@ def _table(out: dict) -> None:
             cells = " ".join(f"{100 * run['rel_diff_vs_full'][k]:+9.2f}%" for k in HEADLINE)
             print(f"  {label:22s} {cells}   {run['s_per_pass']:.4f}")
     print(f"\nall within {100 * TOLERANCE:.0f} %: {out['all_within_tolerance']}")
+    if "phase_scan" in out:
+        n = out["phase_scan"]["n_phases"]
+        print(f"\nwave at {n} places within a bay: full range / fast−full max (relative)")
+        print(f"  {'scenario':20s} " + " ".join(f"{s:>15s}" for s in short))
+        for name, table in out["phase_scan"]["scenarios"].items():
+            cells = " ".join(
+                f"{100 * t['full_rel_range']:6.2f}/{100 * t['fast_vs_full_max_rel']:5.2f}%"
+                for t in table.values()
+            )
+            print(f"  {name:20s} {cells}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speed-kmh", type=float, default=350.0)
-    parser.add_argument("--run-in", type=float, nargs="*", default=[10.0, 20.0, 30.0])
+    parser.add_argument(
+        "--run-in", type=float, nargs="*", default=[], help="fast variants with these run-ins [m]"
+    )
+    parser.add_argument(
+        "--phase-scan", type=int, default=0, metavar="N", help="wave at N places within a bay"
+    )
     parser.add_argument("--repeat", type=int, default=3, help="passes per variant (min time)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args()
     out = study(args.speed_kmh, args.run_in, args.repeat)
+    if args.phase_scan:
+        out["phase_scan"] = phase_scan(args.speed_kmh, args.phase_scan)
     if args.json:
         json.dump(out, sys.stdout, indent=2)
         print()

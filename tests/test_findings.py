@@ -65,8 +65,12 @@ def test_abnormal_responses_of_a_gap_are_alleviated(results, found, name) -> Non
     assert fin["gap_max_mm"] < 0.6 * ini["gap_max_mm"]
     _, res = found.scenario(name)
     assert res is not None
-    for key in ("subgrade_stress_max_kPa", "gap_max_mm", "wheel_rail_force_max_kN"):
+    for key in ("subgrade_stress_max_kPa", "gap_max_mm"):
         assert res.signs[key] == "down", key
+    # the peak wheel–rail force of the shallower 10 m wave stays within 0.5 % (full preset,
+    # 30 years: 60.04 → 59.91 kN, −0.23 %; fast −0.34 %), the deeper wave's falls
+    peak_sign = "same" if name == "cosine_l10m_a10mm" else "down"
+    assert res.signs["wheel_rail_force_max_kN"] == peak_sign
     assert res.signs["wheel_unloading_rate"] == "down"
     # departures from the abstract, pinned: the trough widens and the rail follows it
     assert res.signs["unsupported_length_m"] in ("same", "up")

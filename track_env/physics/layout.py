@@ -10,6 +10,13 @@ with its front wheelset ``boundary_margin`` before the beam end. The evaluation 
 indices are taken, starts ``run_in`` after the rear wheelset's start position plus the wheel
 span (every wheelset has run at least ``run_in``) and ends where the rear wheelset can still
 reach it.
+
+A settlement wave with ``centre: null`` sits in the middle of the window. In an automatically
+sized model (``track_length: null``, the ``fast`` preset) that middle is then moved by less than
+half a bay to where the middle of the paper's 200 m model (the ``full`` preset) lies relative to
+its fasteners: the indices of a short wave depend on where it starts within a bay of the
+discrete supports (``scripts/fast_vs_full.py --phase-scan``), and the full model's grid is the
+reference.
 """
 
 from __future__ import annotations
@@ -56,6 +63,12 @@ STABILITY_LIMIT = 1.9
 
 MIN_WINDOW = 20.0
 """Shortest evaluation window of an automatically sized (``track_length: null``) model [m]."""
+
+REFERENCE_TRACK_LENGTH = 200.0
+"""Beam length of the reference model, the ``full`` preset's ``track_length`` [m] (paper [S])."""
+
+REFERENCE_RUN_IN = 20.0
+"""Run-in of the reference model, the ``full`` preset's ``run_in`` [m]."""
 
 
 @dataclass(frozen=True)
@@ -129,7 +142,8 @@ def make_layout(config: ScenarioLike) -> Layout:
     else:
         wave = config.settlement.wavelength if config.settlement.shape == "cosine" else 0.0
         window = max(MIN_WINDOW, wave + 2 * num.window_padding)
-        length = 2 * num.boundary_margin + 2 * span + num.run_in + window
+        # one bay more than needed: room for moving the wave to the reference grid position
+        length = 2 * num.boundary_margin + 2 * span + num.run_in + window + d
         # round up to a bay count whose FFTs (length 2·n_bays) factor into 2, 3 and 5:
         # one large prime factor makes every step's transforms half again slower
         n_bays = next_smooth(math.ceil(length / d))
@@ -177,13 +191,45 @@ def cosine_settlement(
     return np.where((xi >= 0.0) & (xi <= 1.0), s, 0.0)
 
 
+def reference_centre_offset(fastener_spacing: float) -> float:
+    """Offset [m] of the reference model's window middle past the fastener before it, in [0, d).
+
+    The reference is the paper's 200 m model (the ``full`` preset): ``REFERENCE_TRACK_LENGTH``
+    rounded to whole bays, window middle ``(run_in + l)/2`` from the beam start (the margins
+    and wheel spans cancel). At d = 0.65 m: l = 200.2 m, middle 110.1 m, offset 0.25 m.
+    """
+    d = fastener_spacing
+    n_bays = max(4, round(REFERENCE_TRACK_LENGTH / d))
+    middle = 0.5 * (REFERENCE_RUN_IN + n_bays * d)
+    offset = middle - d * math.floor(middle / d + 1e-9)
+    return offset if offset > 1e-9 else 0.0
+
+
+def default_wave_centre(config: ScenarioLike, layout: Layout) -> float:
+    """Centre [m] of a settlement wave with ``centre: null``.
+
+    The window middle; in an automatically sized model (``track_length: null``) moved by less
+    than half a bay to the reference offset from the fastener grid
+    (:func:`reference_centre_offset`), so that the wave sits on the supports as in the
+    ``full`` model (the extra bay :func:`make_layout` adds keeps it inside the window).
+    """
+    w0, w1 = layout.window
+    middle = 0.5 * (w0 + w1)
+    if config.numerics.track_length is not None:
+        return middle
+    d = layout.fastener_spacing
+    shift = (reference_centre_offset(d) - middle) % d
+    if shift > 0.5 * d:
+        shift -= d
+    return middle + shift
+
+
 def settlement_extent(config: ScenarioLike, layout: Layout) -> tuple[float, float] | None:
     """Start and end [m] of the configured settlement wave, or None for a flat track."""
     spec = config.settlement
     if spec.shape != "cosine" or spec.amplitude_mm == 0.0:
         return None
-    w0, w1 = layout.window
-    centre = spec.centre if spec.centre is not None else 0.5 * (w0 + w1)
+    centre = spec.centre if spec.centre is not None else default_wave_centre(config, layout)
     return centre - spec.wavelength / 2, centre + spec.wavelength / 2
 
 
