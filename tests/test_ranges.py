@@ -61,7 +61,8 @@ REFERENCE: dict[type, dict[str, Any]] = {
     NumericsParams: _shipped("numerics", "full"),
     SoilLayer: LONGTERM["settlement"]["layers"][0],
     SettlementModelParams: {**LONGTERM["settlement"], "load_width": 3.4},
-    TrafficParams: LONGTERM["traffic"],
+    # growth 0 by default (constant traffic); 2 %/yr gives the unit-slip checks a value
+    TrafficParams: {**LONGTERM["traffic"], "growth_per_year": 0.02},
     LoopParams: LONGTERM["loop"],
 }
 """A complete, valid mapping per parameter class (shipped values, defaults where none)."""
@@ -74,6 +75,7 @@ ACCEPTED: dict[tuple[str, str, str], str] = {
     ("FastenerParams", "adjustment_min_mm", "milli"): "0 = no downward adjustment",
     ("FastenerParams", "adjustment_max_mm", "milli"): "0 = no upward adjustment",
     ("SettlementSpec", "amplitude_mm", "milli"): "0 = flat track; any small trough is physical",
+    ("TrafficParams", "growth_per_year", "milli"): "0 = constant traffic; any small growth is real",
     ("IrregularitySpec", "scale", "milli"): "0 = no irregularity",
     ("NumericsParams", "boundary_margin", "milli"): "0 = wheels start at the beam end",
     ("NumericsParams", "run_in", "milli"): "0 = no run-in (analytic checks use it)",

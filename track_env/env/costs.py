@@ -9,17 +9,22 @@ reward = −(maintenance + ride quality + safety) × ``reward_scale``, with (cur
   of the pass on the maintained track / comfort limit;
 * safety = the penalty once, when the wheel-unloading rate of that pass exceeds its limit
   (the episode then terminates).
+
+v1 (:class:`CostModelV1`, :class:`CostParamsV1`) adds inspection, grout lifting (per m³ and per
+metre treated) and possession as a decision of its own, and sums the ride quality over the
+several settlement iterations of one calendar step; v0's :class:`CostModel` is unchanged.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from track_env.env.config import CostParams, SafetyParams
 from track_env.env.interventions import WorkDone
+from track_env.physics.validation import Validated, param
 
-__all__ = ["RAILS", "CostModel"]
+__all__ = ["RAILS", "CostModel", "CostModelV1", "CostParamsV1"]
 
 RAILS = 2
 """Rails per track: the model carries one, the work is done on both."""
@@ -84,6 +89,129 @@ class CostModel:
             "cost_fasteners": fasteners,
             "cost_grout": grout,
             "cost_possession": possession,
+            "cost_ride_quality": ride,
+            "cost_safety": safety,
+            **{f"reward_{k}": v for k, v in terms.items()},
+        }
+        return reward, info
+
+
+@dataclass(frozen=True)
+class CostParamsV1(Validated):
+    """Costs of the maintenance environment v1, in one currency unit (all [A]).
+
+    Possession and inspection are decisions of their own in v1 (campaign component of the
+    action), so they are charged when chosen, whatever work the crews then find to do.
+    """
+
+    possession: float = param(
+        "per possession", "[A] mobilisation, possession of the line (night)", default=20000.0, lo=0
+    )
+    inspection: float = param(
+        "per inspection", "[A] night inspection / GPR run without possession", default=2000.0, lo=0
+    )
+    fastener_adjustment: float = param(
+        "per fastener and rail", "[A] re-shimming; both rails counted", default=60.0, lo=0
+    )
+    grout_per_m3: float = param("per m³", "[A] gap grouting", default=3000.0, lo=0)
+    lift_per_m3: float = param("per m³", "[A] grout lifting, material", default=3000.0, lo=0)
+    lift_per_m: float = param(
+        "per metre", "[A] grout lifting, per metre of track treated", default=500.0, lo=0
+    )
+    ride_quality_per_pass: float = param(
+        "per vehicle pass", "[A] × (ride index)², as v0", default=0.01, lo=0
+    )
+    safety_penalty: float = param(
+        "once", "[A] on termination (unloading rate over its limit)", default=1.0e6, lo=0
+    )
+
+
+@dataclass(frozen=True)
+class CostModelV1:
+    """Costs and reward of one v1 step: one campaign decision, then several iterations.
+
+    reward = −(maintenance + inspection + ride quality + safety) × ``reward_scale`` with
+
+    * maintenance = possession (when one is taken) + fasteners × 2 rails × cost per fastener
+      + gap grout m³ × cost per m³ + lift grout m³ × cost per m³ + metres lifted × cost per m;
+    * inspection = its cost when an inspection alone is chosen (a possession's crews inspect
+      anyway, at no extra cost);
+    * ride quality = Σ over the step's iterations ΔN × cost per pass × ride index² (as v0);
+    * safety = the penalty once if any iteration's pass exceeds the unloading-rate limit.
+
+    Attributes:
+        costs: the cost figures.
+        safety: the safety and comfort limits.
+        reward_scale: reward per unit of cost (reward = −cost × scale).
+    """
+
+    costs: CostParamsV1
+    safety: SafetyParams
+    reward_scale: float
+
+    def ride_index(self, indices: Mapping[str, float]) -> float:
+        """Peak car-body acceleration of a pass / the comfort limit (dimensionless)."""
+        return indices["carbody_acceleration_max_ms2"] / self.safety.comfort_acceleration
+
+    def unsafe(self, indices: Mapping[str, float]) -> bool:
+        """Whether a pass's wheel-unloading rate exceeds the safety limit."""
+        return bool(indices["wheel_unloading_rate"] > self.safety.unloading_rate_limit)
+
+    def __call__(
+        self,
+        work: WorkDone,
+        iterations: Sequence[tuple[float, Mapping[str, float]]],
+        *,
+        possession: bool,
+        inspection: bool,
+    ) -> tuple[float, dict[str, float]]:
+        """The reward of a step and its terms.
+
+        Args:
+            work: the maintenance done at the start of the step (under the possession).
+            iterations: ``(ΔN, indices)`` of every settlement iteration of the step: vehicle
+                passes it covered and the indices of its pass.
+            possession: whether a possession was taken (charged even without work).
+            inspection: whether an inspection alone was done (ignored under a possession).
+
+        Returns:
+            ``(reward, info)``: ``info`` holds the costs in currency (``cost_maintenance``,
+            ``cost_possession``, ``cost_fasteners``, ``cost_grout``, ``cost_lift``,
+            ``cost_inspection``, ``cost_ride_quality``, ``cost_safety``) and the reward terms
+            (``reward_maintenance``, ``reward_inspection``, ``reward_ride_quality``,
+            ``reward_safety``), which sum exactly to the reward.
+        """
+        c = self.costs
+        fasteners = work.fasteners_adjusted * RAILS * c.fastener_adjustment
+        grout = work.grout_volume_m3 * c.grout_per_m3
+        lift = work.lift_volume_m3 * c.lift_per_m3 + work.lifted_length_m * c.lift_per_m
+        possess = c.possession if possession else 0.0
+        maintenance = possess + fasteners + grout + lift
+        inspect = c.inspection if inspection and not possession else 0.0
+        ride = 0.0
+        unsafe = False
+        for delta_passes, indices in iterations:
+            ride += delta_passes * c.ride_quality_per_pass * self.ride_index(indices) ** 2
+            unsafe = unsafe or self.unsafe(indices)
+        safety = c.safety_penalty if unsafe else 0.0
+        scale = self.reward_scale
+        terms = {
+            "maintenance": -maintenance * scale,
+            "inspection": -inspect * scale,
+            "ride_quality": -ride * scale,
+            "safety": -safety * scale,
+        }
+        # summed in this order, so the terms add up to the reward bit for bit
+        reward = float(
+            terms["maintenance"] + terms["inspection"] + terms["ride_quality"] + terms["safety"]
+        )
+        info = {
+            "cost_maintenance": maintenance,
+            "cost_possession": possess,
+            "cost_fasteners": fasteners,
+            "cost_grout": grout,
+            "cost_lift": lift,
+            "cost_inspection": inspect,
             "cost_ride_quality": ride,
             "cost_safety": safety,
             **{f"reward_{k}": v for k, v in terms.items()},

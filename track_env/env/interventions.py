@@ -12,6 +12,11 @@ Two interventions act on maintenance segments of the monitored zone
 * **Grouting** fills the gap between the concrete layer and the subgrade under the segment:
   the subgrade surface is raised by the static gap (``LongTermState.lift``), restoring support.
   Grout volume = gap × support width × spring spacing, summed (full track width).
+* **Grout lifting** (v1, :func:`grout_lift`) injects grout under the concrete layer until it
+  fills the gap *and* lifts the slab back toward its design level, by at most
+  ``GroutLiftParams.max_lift_mm`` per campaign and ramped into untreated track
+  (``run_off_mm_per_m``): the field repair for settled slab track once the fastener range is
+  spent.
 
 Sign convention: displacements, settlement and gaps are downward positive; a shim (positive)
 lifts the rail. The model carries one rail; the same work is done on both rails, so fastener
@@ -26,18 +31,22 @@ import numpy as np
 
 from track_env.env.segments import Segments, TrackProfile
 from track_env.physics.longterm import LongTermSimulation, LongTermState
+from track_env.physics.validation import Validated, param
 
 __all__ = [
     "MIN_GROUT_GAP",
     "RUN_OFF_STEPS",
+    "GroutLiftParams",
     "WorkDone",
     "action_masks",
     "adjust_fasteners",
     "apply_work",
+    "apply_work_v1",
     "can_adjust",
     "can_grout",
     "design_rail_level",
     "grout_gaps",
+    "grout_lift",
     "remaining_adjustment",
     "run_off",
     "shim_targets",
@@ -65,6 +74,10 @@ class WorkDone:
         clipped_fasteners: fasteners of the chosen segments whose wanted shim lies outside the
             adjustment range (clipped to its end).
         invalid_choices: choices skipped because the action mask forbade them.
+        lift_volume_m3: grout injected to lift the slab (beyond filling the gap) [m³] (v1).
+        lifted_length_m: track length whose slab was lifted [m] (v1).
+        max_lift_mm: largest slab lift (surface raise beyond the gap) [mm] (v1).
+        segments_lifted: indices of the segments grout-lifted (v1).
     """
 
     fasteners_adjusted: int = 0
@@ -74,11 +87,43 @@ class WorkDone:
     segments_grouted: tuple[int, ...] = ()
     clipped_fasteners: int = 0
     invalid_choices: int = 0
+    lift_volume_m3: float = 0.0
+    lifted_length_m: float = 0.0
+    max_lift_mm: float = 0.0
+    segments_lifted: tuple[int, ...] = ()
 
     @property
     def any(self) -> bool:
         """Whether any work was done (the step then needs a possession)."""
-        return self.fasteners_adjusted > 0 or self.grout_volume_m3 > 0.0
+        return (
+            self.fasteners_adjusted > 0 or self.grout_volume_m3 > 0.0 or self.lift_volume_m3 > 0.0
+        )
+
+
+@dataclass(frozen=True)
+class GroutLiftParams(Validated):
+    """Grout lifting under the concrete layer (maintenance env v1; all [A])."""
+
+    max_lift_mm: float = param(
+        "mm",
+        "[A] largest slab lift per campaign; 0–50 mm",
+        default=10.0,
+        lo=0,
+        hi=50,
+        plausible=(0.0, 50.0),
+        doc="per spring and per campaign: a larger lift in one go risks cracking the layer",
+    )
+    run_off_mm_per_m: float = param(
+        "mm/m",
+        "[A] largest lift gradient out of untreated track; (0, 100] mm/m",
+        default=5.0,
+        lo=0,
+        lo_open=True,
+        hi=100,
+        plausible=(0.1, 100.0),
+        doc="the lift grows by at most this per metre from the nearest untreated spring, so a "
+        "lifted stretch ramps into the track left alone instead of ending in a step",
+    )
 
 
 def design_rail_level(sim: LongTermSimulation) -> np.ndarray:
@@ -285,4 +330,116 @@ def apply_work(
         segments_adjusted=adjusted.segments_adjusted,
         segments_grouted=grouted.segments_grouted,
         clipped_fasteners=adjusted.clipped_fasteners,
+    )
+
+
+def _distance_to_untreated(x: np.ndarray, treated: np.ndarray) -> np.ndarray:
+    """Distance from every position to the nearest untreated one [m] (inf if all treated)."""
+    fixed = x[~treated]
+    if not len(fixed):
+        return np.full(len(x), np.inf)
+    return np.min(np.abs(x[:, None] - fixed[None, :]), axis=1)
+
+
+def grout_lift(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    segments: Segments,
+    chosen: np.ndarray,
+    params: GroutLiftParams,
+) -> tuple[LongTermState, WorkDone]:
+    """Inject grout under the chosen segments: fill the gap, then lift the slab toward design.
+
+    Per subgrade spring in a chosen segment, the subgrade surface (``LongTermState.lift``) is
+    raised by the gap g (filling it: the slab does not move) plus a lift
+    l = min(max(s − g, 0), ``max_lift_mm``, ``run_off_mm_per_m`` × distance to the nearest
+    untreated spring), where s is the settlement the condition sees: s − g is how far the
+    slab hangs below its design level (slab on a flat subgrade), so where the slab is
+    supported it rises by about l. Nothing outside the chosen segments changes. One call is
+    one campaign: the limit applies per call.
+
+    Args:
+        sim: the simulation (layout, settlement of the state).
+        state: the state to maintain.
+        profile: its static profile (the gaps).
+        segments: the maintenance segments.
+        chosen: ``(n_segments,)`` booleans, the segments to grout-lift.
+        params: lift limit and run-off.
+
+    Returns:
+        The new state and the work: ``grout_volume_m3`` filling the gaps, ``lift_volume_m3``
+        lifting the slab, ``lifted_length_m`` (springs lifted × spring spacing),
+        ``max_lift_mm`` and ``segments_lifted`` (chosen segments that took any grout).
+    """
+    lay = sim.system.layout
+    sel = np.isin(segments.spring_segment, np.flatnonzero(chosen))
+    gap = np.where(sel, profile.gap, 0.0)
+    sag = sim.settlement(state) - profile.gap  # slab below design, downward positive
+    ramp = params.run_off_mm_per_m * 1e-3 * _distance_to_untreated(lay.spring_x, sel)
+    lift = np.minimum(np.clip(sag, 0.0, params.max_lift_mm * 1e-3), ramp)
+    lift = np.where(sel, lift, 0.0)
+    area = sim.config.track.concrete.support_width * lay.spring_spacing
+    took = (gap + lift) > 0.0
+    work = WorkDone(
+        grout_volume_m3=float(np.sum(gap) * area),
+        lift_volume_m3=float(np.sum(lift) * area),
+        lifted_length_m=float(np.count_nonzero(lift > 0.0) * lay.spring_spacing),
+        max_lift_mm=float(np.max(lift, initial=0.0)) * 1e3,
+        segments_lifted=tuple(int(k) for k in np.unique(segments.spring_segment[took & sel])),
+    )
+    return state.replace(lift=state.lift + gap + lift), work
+
+
+def apply_work_v1(
+    sim: LongTermSimulation,
+    state: LongTermState,
+    profile: TrackProfile,
+    design: np.ndarray,
+    segments: Segments,
+    grout: np.ndarray,
+    lift: np.ndarray,
+    adjust: np.ndarray,
+    params: GroutLiftParams,
+) -> tuple[LongTermState, WorkDone]:
+    """One campaign of v1: grout gaps, grout-lift, then re-shim on the profile after them.
+
+    A segment chosen for lifting is not also gap-grouted (lifting fills its gap anyway).
+
+    Args:
+        sim: the simulation.
+        state: the state to maintain.
+        profile: its static profile.
+        design: the design rail level per fastener [m].
+        segments: the maintenance segments.
+        grout: ``(n_segments,)`` booleans, segments to grout (gap filling only).
+        lift: ``(n_segments,)`` booleans, segments to grout-lift.
+        adjust: ``(n_segments,)`` booleans, segments to re-shim (valid choices only).
+        params: grout-lifting limits.
+
+    Returns:
+        The maintained state and the work done (``invalid_choices`` left at 0).
+    """
+    grout = np.asarray(grout, dtype=bool) & ~np.asarray(lift, dtype=bool)
+    grouted = lifted = adjusted = WorkDone()
+    if np.any(grout):
+        state, grouted = grout_gaps(sim, state, profile, segments, grout)
+    if np.any(lift):
+        state, lifted = grout_lift(sim, state, profile, segments, lift, params)
+    if np.any(grout) or np.any(lift):
+        # grouting and lifting move the slab and rail: re-shim against the profile after them
+        profile = TrackProfile.from_static(sim.system.static_state(sim.condition(state)))
+    if np.any(adjust):
+        state, adjusted = adjust_fasteners(sim, state, profile, design, segments, adjust)
+    return state, WorkDone(
+        fasteners_adjusted=adjusted.fasteners_adjusted,
+        shim_change_mm=adjusted.shim_change_mm,
+        grout_volume_m3=grouted.grout_volume_m3 + lifted.grout_volume_m3,
+        segments_adjusted=adjusted.segments_adjusted,
+        segments_grouted=grouted.segments_grouted,
+        clipped_fasteners=adjusted.clipped_fasteners,
+        lift_volume_m3=lifted.lift_volume_m3,
+        lifted_length_m=lifted.lifted_length_m,
+        max_lift_mm=lifted.max_lift_mm,
+        segments_lifted=lifted.segments_lifted,
     )

@@ -7,13 +7,20 @@ state (gaps open and close) → again.
 
 Frame of reference. The beams are pinned at their ends, so the model carries the subgrade
 settlement *relative to the undisturbed line*: every column settles under its own stress, and
-the model's profile is s(x) = s₀(x) + S(x) − S_ref − lift(x), where S_ref is the settlement of a
-column under the stress of the same vehicle on a flat, smooth track (computed once) and lift is
-what interventions (grouting) have added back. Uniform settlement changes no dynamics; it is
-reported as ``reference_settlement_m`` so the design limit can be checked. Columns outside
-the evaluation window are not advanced (their stress is affected by the beam ends), and the
-differential settlement fades out over the last ``ZONE_TAPER`` metres at each end of the
-window, so the zone edge does not become an artificial step.
+the model's profile is s(x) = s₀(x) + w(x)·(S(x) − S_ref + e(x)) − lift(x), where S_ref is the
+settlement of a column under the stress of the same vehicle on a flat, smooth track (computed
+once), w the zone weight (below), e the external settlement (settlement events, from outside the
+traffic law; zero by default) and lift what interventions (grouting) have added back. Uniform
+settlement changes no dynamics; it is reported as ``reference_settlement_m`` so the design
+limit can be checked. Columns outside the evaluation window are not advanced (their stress
+is affected by the beam ends), and the differential settlement fades out over the last
+``ZONE_TAPER`` metres at each end of the window, so the zone edge does not become an
+artificial step.
+
+Traffic turns passes into years: n(t) = n₀·s·(1 + g)^t passes a year with the configured n₀,
+a volume scale s and a yearly growth g (``TrafficParams``; s = 1, g = 0 by default, which gives
+exactly the constant-traffic numbers), so P(t) = n₀·s·((1 + g)^t − 1)/ln(1 + g). The settlement
+law itself counts passes; only the calendar changes.
 
 The state is an explicit immutable object (:class:`LongTermState`), so interventions can
 change it between iterations (fastener shims, grouting lift) and a run can be checkpointed.
@@ -48,6 +55,11 @@ class LongTermState:
         reference_strain: strain of the undisturbed column per slice [%].
         lift: subgrade surface raised by interventions (grout) [m].
         shims: fastener height adjustments [m], one per fastener.
+        external_settlement: settlement from outside the traffic law (settlement events:
+            fill consolidation, groundwater change) [m], downward positive; added to the
+            settlement the track condition sees inside the monitored zone, faded out over the
+            zone's ends like the traffic-law settlement. ``None`` (the default of states
+            built by hand, e.g. from an old checkpoint) means zeros.
     """
 
     iteration: int
@@ -56,6 +68,7 @@ class LongTermState:
     reference_strain: np.ndarray
     lift: np.ndarray
     shims: np.ndarray
+    external_settlement: np.ndarray | None = None
 
     def replace(self, **changes) -> LongTermState:
         """A copy with fields changed (for interventions)."""
@@ -110,6 +123,34 @@ class LongTermUpdate:
     state: LongTermState
     delta_passes: float
     driving_stress_Pa: np.ndarray
+
+
+def with_traffic(
+    config: ScenarioConfig, volume_scale: float = 1.0, growth_per_year: float = 0.0
+) -> ScenarioConfig:
+    """``config`` with its long-term traffic scaled by s and growing by g a year.
+
+    Passes per year n(t) = n₀·s·(1 + g)^t (``TrafficParams.volume_scale`` and
+    ``growth_per_year``); s = 1, g = 0 is the configured traffic.
+
+    Args:
+        config: a scenario with a ``longterm`` section.
+        volume_scale: factor s on the traffic volume.
+        growth_per_year: yearly growth g (0.03 = 3 %/yr).
+
+    Raises:
+        ConfigError: no long-term section, or s or g outside ``TrafficParams``' range.
+    """
+    lt = config.longterm
+    if lt is None:
+        raise ConfigError("longterm", None, "a long-term section (name or mapping)")
+    try:
+        traffic = dataclasses.replace(
+            lt.traffic, volume_scale=float(volume_scale), growth_per_year=float(growth_per_year)
+        )
+    except ConfigError as exc:
+        raise exc.within("longterm.traffic") from None
+    return config.replace(longterm=dataclasses.replace(lt, traffic=traffic))
 
 
 class LongTermSimulation:
@@ -169,13 +210,20 @@ class LongTermSimulation:
         return self.params.traffic.load_cycles_per_vehicle
 
     def years(self, passes: float) -> float:
-        """Service years for a number of vehicle passes."""
-        return passes / self.params.traffic.passes_per_year
+        """Service years for a number of cumulative vehicle passes.
+
+        With traffic growth g and volume scale s (``TrafficParams``) the inverse of
+        P(t) = n₀·s·((1 + g)^t − 1)/ln(1 + g); with g = 0 simply P/(n₀·s).
+        """
+        return self.params.traffic.years(passes)
 
     def horizon_passes(self, years: float | None = None) -> float:
-        """Vehicle passes in ``years`` (default: the configured horizon)."""
+        """Cumulative vehicle passes after ``years`` (default: the configured horizon).
+
+        P(t) = n₀·s·((1 + g)^t − 1)/ln(1 + g), the limit n₀·s·t for g = 0.
+        """
         years = self.params.loop.horizon_years if years is None else years
-        return years * self.params.traffic.passes_per_year
+        return self.params.traffic.passes(years)
 
     def driving_stress(self, result: PassResult) -> np.ndarray:
         """Surface pressure per spring that drives settlement, from a pass [Pa]."""
@@ -215,6 +263,7 @@ class LongTermSimulation:
             reference_strain=np.zeros(n_slices),
             lift=np.zeros(n_s),
             shims=np.zeros(self.system.layout.n_fasteners),
+            external_settlement=np.zeros(n_s),
         )
 
     def reference_settlement(self, state: LongTermState) -> float:
@@ -225,6 +274,10 @@ class LongTermSimulation:
         """Model settlement profile s(x) of a state (relative to the undisturbed line) [m]."""
         column = self.column.settlement(state.strain)
         differential = self.zone_weight * (column - self.reference_settlement(state))
+        external = state.external_settlement
+        if external is not None and np.any(external):
+            # skipped when zero, so states without events give the same numbers bit for bit
+            differential = differential + self.zone_weight * external
         return self.initial_settlement + differential - state.lift
 
     def condition(self, state: LongTermState) -> TrackCondition:

@@ -7,6 +7,7 @@ checked when a config is read. The model: ``track_env/physics/README.md`` §1 an
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from track_env.physics.validation import ConfigError, Validated, param
@@ -112,11 +113,65 @@ class TrafficParams(Validated):
         plausible=(0.5, 8.0),
     )
     days_per_year: float = param("day", "", default=365.0, lo=1, hi=366, plausible=(1.0, 366.0))
+    volume_scale: float = param(
+        "",
+        "[A] factor s on the traffic volume; 1 = as configured; 0.1–10",
+        default=1.0,
+        lo=0,
+        lo_open=True,
+        hi=10,
+        plausible=(0.1, 10.0),
+        doc="the maintenance env v1 draws it per episode (hidden) from [0.7, 1.3] [A]",
+    )
+    growth_per_year: float = param(
+        "1/year",
+        "[A] yearly traffic growth g (0.03 = 3 %/yr); 0–0.2",
+        default=0.0,
+        lo=0,
+        hi=0.2,
+        plausible=(0.0, 0.2),
+        doc="passes per year n(t) = n₀·s·(1 + g)^t; the maintenance env v1 draws g per "
+        "episode (hidden) from [0, 0.03] [A]",
+    )
 
     @property
     def passes_per_year(self) -> float:
-        """Vehicle passes per year."""
+        """Vehicle passes per year at the start, n₀ (without scale and growth)."""
         return self.trains_per_day * self.vehicles_per_train * self.days_per_year
+
+    @property
+    def initial_rate(self) -> float:
+        """Vehicle passes per year at t = 0, n₀·s."""
+        return self.passes_per_year * self.volume_scale
+
+    def rate(self, years: float) -> float:
+        """Vehicle passes per year after ``years`` of service, n(t) = n₀·s·(1 + g)^t."""
+        if self.growth_per_year == 0.0:
+            return self.initial_rate
+        return self.initial_rate * (1.0 + self.growth_per_year) ** years
+
+    def passes(self, years: float) -> float:
+        """Cumulative vehicle passes after ``years``: P(t) = n₀·s·((1 + g)^t − 1)/ln(1 + g).
+
+        The limit g → 0 is n₀·s·t (used exactly when g = 0, so constant traffic gives the
+        same numbers bit for bit as before growth existed).
+        """
+        n = self.initial_rate
+        if self.growth_per_year == 0.0:
+            return years * n
+        c = math.log1p(self.growth_per_year)
+        return n * math.expm1(c * years) / c
+
+    def years(self, passes: float) -> float:
+        """Service years for ``passes`` cumulative passes, the inverse of :meth:`passes`.
+
+        t(P) = ln(1 + P·ln(1 + g)/(n₀·s))/ln(1 + g); g = 0: P/(n₀·s).
+        """
+        n = self.initial_rate
+        if self.growth_per_year == 0.0:
+            return passes / n
+        c = math.log1p(self.growth_per_year)
+        return math.log1p(passes * c / n) / c
 
 
 @dataclass(frozen=True)
