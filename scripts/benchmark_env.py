@@ -1,8 +1,10 @@
 """Speed of the maintenance environment: seconds per step, steps per second with workers.
 
 Times do-nothing and random-action steps of ``TrackMaintenanceFast-v0`` and
-``TrackMaintenance-v0`` (one process), and the fast variant's throughput under
-``SubprocVecEnv`` with 1 and 2 workers. Medians over steps; compilation happens before timing.
+``TrackMaintenance-v0`` and of the v1 ids ``TrackMaintenanceFast-v1`` and
+``TrackMaintenance-v1`` (one process; a v1 step is one half-year epoch of several settlement
+iterations), and the fast variants' throughput under ``SubprocVecEnv`` with 1 and 2 workers.
+Medians over steps; compilation happens before timing.
 Also counts the static solves of a do-nothing step: of the track alone, and with the vehicle
 standing on it (the start of a pass).
 
@@ -32,9 +34,10 @@ def per_step(env_id: str, steps: int, seed: int, random_actions: bool) -> dict[s
     rng = np.random.default_rng(seed)
     times = []
     while len(times) < steps:
-        action = np.zeros(env.action_space.shape, dtype=np.int64)
+        nvec = env.action_space.nvec
+        action = np.zeros(nvec.shape, dtype=np.int64)
         if random_actions:
-            action = rng.integers(0, 4, size=env.action_space.shape)
+            action = rng.integers(0, nvec)
         t0 = time.perf_counter()
         _, _, term, trunc, _ = env.step(action)
         times.append(time.perf_counter() - t0)
@@ -67,12 +70,12 @@ def static_solves_per_step(steps: int) -> dict[str, float]:
     return {k: v / steps for k, v in calls.items()}
 
 
-def vec_throughput(workers: int, steps: int) -> float:
-    """Environment steps per second of the fast variant with ``workers`` subprocesses."""
+def vec_throughput(workers: int, steps: int, env_id: str = "TrackMaintenanceFast-v0") -> float:
+    """Environment steps per second of ``env_id`` (do nothing) with ``workers`` subprocesses."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     def make():
-        return gym.make("TrackMaintenanceFast-v0", observation_mode="flat")
+        return gym.make(env_id, observation_mode="flat")
 
     vec = SubprocVecEnv([make for _ in range(workers)])
     try:
@@ -92,6 +95,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=40)
     parser.add_argument("--full-steps", type=int, default=10)
+    parser.add_argument(
+        "--v1-steps", type=int, default=60, help="v1 steps per run (60 = one 30-year episode)"
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     gym.make("TrackMaintenanceFast-v0").reset(seed=0)  # compile
@@ -103,9 +109,17 @@ def main() -> None:
         "fast_steps_per_s_1_worker": vec_throughput(1, args.steps),
         "fast_steps_per_s_2_workers": vec_throughput(2, args.steps),
         "static_solves_per_do_nothing_step": static_solves_per_step(20),
+        "v1_fast_do_nothing": per_step("TrackMaintenanceFast-v1", args.v1_steps, 0, False),
+        "v1_fast_random": per_step("TrackMaintenanceFast-v1", args.v1_steps, 0, True),
+        "v1_full_do_nothing": per_step("TrackMaintenance-v1", args.full_steps, 0, False),
+        # over whole episodes: the first epochs hold most of the iterations
+        "v1_fast_steps_per_s_2_workers": vec_throughput(
+            2, args.v1_steps, "TrackMaintenanceFast-v1"
+        ),
         "target_fast_s_per_step": TARGET_FAST_S,
     }
     out["fast_meets_target"] = out["fast_random"]["median_s"] <= TARGET_FAST_S
+    out["v1_fast_meets_target"] = out["v1_fast_do_nothing"]["median_s"] <= TARGET_FAST_S
     if args.json:
         json.dump(out, sys.stdout, indent=2)
         print()

@@ -1,0 +1,114 @@
+"""Configuration of the maintenance environment v1 (``configs/env/v1.yaml``).
+
+v0's configuration (:class:`~track_env.env.config.EnvConfig`) plus what makes the planning
+problem hard, each switchable off (``enabled: false``) so the paper's deterministic case stays
+available: hidden traffic volume and growth, settlement events, recording-car measurement
+noise; and the v1 decision clock, inspection and grout lifting. Every cost, rate and range is
+an assumption [A] (no public source was found): change them in the YAML file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from track_env.env.config import Range, SafetyParams, ScenarioDraws
+from track_env.env.costs import CostParamsV1
+from track_env.env.events import EventParams
+from track_env.env.interventions import GroutLiftParams
+from track_env.io.config_loader import config_path, from_mapping, load_yaml
+from track_env.physics.validation import ConfigError, Validated, param
+
+__all__ = [
+    "EnvConfigV1",
+    "MeasurementParams",
+    "TrafficDraws",
+    "load_env_config_v1",
+]
+
+
+@dataclass(frozen=True)
+class TrafficDraws(Validated):
+    """Hidden traffic of an episode, drawn at ``reset`` (not observed) [A].
+
+    Passes per year n(t) = n₀·s·(1 + g)^t with n₀ from the scenario's long-term traffic.
+    """
+
+    enabled: bool = param("", "draw s and g per episode; false: s = 1, g = 0", default=True)
+    volume_scale: Range = param("", "[A] s, factor on the traffic volume", default=Range(0.7, 1.3))
+    growth_per_year: Range = param(
+        "1/year", "[A] g, yearly traffic growth", default=Range(0.0, 0.03)
+    )
+
+    def _check(self) -> None:
+        if not (0.1 <= self.volume_scale.low and self.volume_scale.high <= 10.0):
+            raise ConfigError("volume_scale", self.volume_scale, "a range within [0.1, 10]")
+        if not (0.0 <= self.growth_per_year.low and self.growth_per_year.high <= 0.2):
+            raise ConfigError(
+                "growth_per_year", self.growth_per_year, "a range within [0, 0.2] 1/year"
+            )
+
+
+@dataclass(frozen=True)
+class MeasurementParams(Validated):
+    """The recording car's measurement of rail geometry [A]."""
+
+    enabled: bool = param("", "add measurement noise; false: the true values", default=True)
+    noise_mm: float = param(
+        "mm", "[A] σ of the N(0, σ) noise on each segment's value", default=0.3, lo=0, hi=10
+    )
+
+
+@dataclass(frozen=True)
+class EnvConfigV1(Validated):
+    """Everything the maintenance environment v1 needs besides the physics scenario."""
+
+    name: str = param("", "")
+    scenario: str = param("", "base scenario (vehicle, track, long-term law)")
+    zone_length: float = param("m", "monitored zone = the model's evaluation window", lo=10, hi=400)
+    n_segments: int = param("", "maintenance segments over the monitored zone", lo=1, hi=64)
+    horizon_years: float = param("year", "episode length", lo=0, lo_open=True, hi=100)
+    decision_interval_years: float | None = param(
+        "year",
+        "[A] calendar time between decisions; null: one settlement iteration per step (v0)",
+        lo=0,
+        lo_open=True,
+        hi=10,
+    )
+    settlement_threshold_mm: float = param(
+        "mm",
+        "largest settlement increment per iteration (the loop's threshold)",
+        lo=0,
+        lo_open=True,
+        hi=5,
+    )
+    max_interval_years: float = param(
+        "year", "largest iteration (ΔN cap, in years of initial traffic)", lo=0, lo_open=True, hi=10
+    )
+    draws: ScenarioDraws = param("", "initial settlement and soil, drawn at reset")
+    traffic: TrafficDraws = param("", "hidden traffic volume and growth")
+    events: EventParams = param("", "settlement events during operation")
+    measurement: MeasurementParams = param("", "recording-car noise")
+    grout_lift: GroutLiftParams = param("", "grout lifting under the concrete layer")
+    costs: CostParamsV1 = param("", "costs [A]")
+    safety: SafetyParams = param("", "")
+    reward_scale: float = param("1/currency", "reward = −cost × scale", lo=0, lo_open=True)
+
+    def _check(self) -> None:
+        dt = self.decision_interval_years
+        if dt is not None and dt > self.horizon_years:
+            raise ConfigError(
+                "decision_interval_years", dt, f"≤ horizon_years = {self.horizon_years} year"
+            )
+
+
+def load_env_config_v1(name_or_path: str | Path = "v1") -> EnvConfigV1:
+    """Load ``configs/env/NAME.yaml`` (or a path) into a validated :class:`EnvConfigV1`.
+
+    Raises:
+        ConfigError: no such name or file (the message lists the env configs), or a bad value.
+    """
+    path = config_path("env", name_or_path)
+    data = load_yaml(path)
+    data.setdefault("name", path.stem)
+    return from_mapping(EnvConfigV1, data, file=str(path))

@@ -1,0 +1,442 @@
+"""The Gymnasium environment v1: maintenance planning under hidden and random degradation.
+
+A thin adapter like v0's: reset draws from :mod:`~track_env.env.scenario_v1` (v0's
+initial condition plus the hidden traffic) and :mod:`~track_env.env.events`, work from
+:mod:`~track_env.env.interventions`, costs from :mod:`~track_env.env.costs`, the observation
+layout from :mod:`~track_env.env.observation_v1`, the physics from
+:class:`~track_env.physics.longterm.LongTermSimulation`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from track_env.env.config_v1 import EnvConfigV1, load_env_config_v1
+from track_env.env.costs import CostModelV1
+from track_env.env.events import SettlementEvents, draw_events
+from track_env.env.interventions import (
+    WorkDone,
+    apply_work_v1,
+    can_adjust,
+    design_rail_level,
+    remaining_adjustment,
+)
+from track_env.env.observation_v1 import (
+    CAMPAIGN_INSPECT,
+    CAMPAIGN_POSSESSION,
+    CAMPAIGNS,
+    OBS_DYNAMICS,
+    OBS_INSPECTION,
+    OBS_INSPECTION_AGE,
+    OBS_MAINTENANCE,
+    OBS_MEASURED,
+    OBS_TIME,
+    SEG_GROUT,
+    SEG_LIFT,
+    SEG_LIFT_RESHIM,
+    SEG_RESHIM,
+    SEGMENT_CHOICES,
+    action_nvec,
+    build_observation,
+    inspection_result,
+    measured_geometry,
+    observation_space,
+    parse_action,
+    segment_reduce,
+)
+from track_env.env.scenario import base_config
+from track_env.env.scenario_v1 import draw_episode, scenario_config_v1
+from track_env.env.segments import Segments, TrackProfile
+from track_env.physics.layout import make_layout
+from track_env.physics.longterm import LongTermSimulation, LongTermState
+from track_env.physics.params import ScenarioConfig
+from track_env.physics.system import PassResult
+
+__all__ = ["TrackMaintenanceEnvV1"]
+
+_END = 1 - 1e-12  # relative tolerance on "the epoch / horizon is reached" (float passes)
+
+
+class TrackMaintenanceEnvV1(gym.Env):
+    """Maintenance planning of a ballastless track over a subgrade that keeps settling.
+
+    ## Description
+    CRTS I double-block track under Zhai's passenger car at 350 km/h over a subgrade with a
+    cosine differential settlement and a weak zone under it, as in v0, plus what makes real
+    planning hard (each switchable off in ``configs/env/v1.yaml``): hidden traffic volume s and
+    yearly growth g (passes per year n₀·s·(1 + g)^t, drawn per episode, not observed); **settlement
+    events**, local cosine troughs arriving as a Poisson process (≈ 0.15/yr for the zone) that
+    deepen over months (:mod:`~track_env.env.events`), so one campaign at t = 0 cannot be the
+    whole answer; and an observation as a **track recording car** measures it (geometry with
+    N(0, σ) noise, dynamic indices), where gaps under the concrete layer are seen only by an
+    **inspection**. Every step runs the settlement iterations of the coupled model (a pass, the
+    Li & Selig law, self-adaptive ΔN capped at the epoch) up to the next decision epoch.
+
+    Decision epochs. ``decision_interval_years`` (0.5 for the registered ids: 60 evenly spaced
+    decisions in 30 years) makes every step the same calendar length, so PPO's per-step γ is a
+    fixed discount per year (γ = 0.99 per half year ≈ 0.98 per year) and the decision density no
+    longer follows the numerics (v0 crowds 38 of 93 steps into the first year, where ΔN is tiny).
+    Half a year is a realistic planning cycle (spring / autumn possessions) and short against
+    the events' growth (1–12 months) and the 30-year horizon. ``null`` keeps v0's mode (one
+    settlement iteration per step, uneven lengths, given in the observation).
+
+    ## Action Space
+    ``MultiDiscrete([3] + [5] * n_segments)``. Component 0, the campaign: 0 nothing; 1 inspection
+    only (a night GPR / inspection run, no possession, cost ``inspection``: reveals gap depth and
+    unsupported fraction per segment); 2 a possession (a maintenance campaign, cost
+    ``possession`` even if no segment is worked; its crews also inspect, so the inspection result
+    is refreshed for free after the work). Components 1 … n, applied only under a possession:
+    0 nothing, 1 re-shim the fasteners to the design rail level (within their remembered range),
+    2 grout the gaps, 3 grout lift (fill the gap and lift the slab toward the design level, up to
+    ``grout_lift.max_lift_mm`` per campaign), 4 grout lift then re-shim. Constants:
+    :mod:`~track_env.env.observation_v1`. ``action_masks()`` (flat, 3 + 5 n booleans) forbids
+    only what the operator knows to be impossible: re-shimming a segment where no fastener
+    would move (the fitted shims are on record, the rail geometry is measured; the same shim
+    targets as the work, :func:`~track_env.env.interventions.can_adjust`). It never masks on
+    the hidden gaps (grouting and lifting are always allowed: a lift whose campaign limit is
+    spent, or a grout where the crews find no gap, simply does less); every campaign is always
+    allowed. A masked choice is skipped (no work, no cost) and counted in
+    ``info["invalid_actions"]``.
+    Values outside the space, or non-integer values, raise ``ValueError``.
+
+    ## Observation Space
+    ``Dict`` (``observation_mode="dict"``) or the same concatenated into a float32 ``Box``
+    (``"flat"``, keys in the order below, raveled row-major). Values clipped to the bounds.
+
+    Per-segment keys are flat ``(2 n,)``, row-major (``observation_v1.per_segment`` gives the
+    ``(n, 2)`` table).
+
+    | key | shape | per | quantity [unit] | bounds |
+    |---|---|---|---|---|
+    | measured | 2 n | segment | max rail deviation from design [mm], + noise | [0, 100] |
+    | | | | max 10 m mid-chord offset of the rail [mm], + noise | [0, 100] |
+    | dynamics | 4 | last pass | peak wheel–rail force [kN] | [0, 1000] |
+    | | | | wheel-unloading rate | [−1, 1] |
+    | | | | peak car-body acceleration [m/s²] | [0, 50] |
+    | | | | ride index = acceleration / comfort limit | [0, 50] |
+    | inspection | 2 n | segment | last inspection: max gap [mm] | [0, 100] |
+    | | | | last inspection: unsupported fraction | [0, 1] |
+    | inspection_age | 2 | | years since it (elapsed if never) [year] | [0, 100] |
+    | | | | inspected ever (0 or 1) | [0, 1] |
+    | maintenance | 2 n | segment | least upward adjustment left [mm] | [0, 50] |
+    | | | | years since work (elapsed if never) [year] | [0, 100] |
+    | time | 3 | | elapsed, remaining fraction of the horizon | [0, 1] |
+    | | | | length of the step just taken [year] (0 after reset) | [0, 10] |
+
+    ## Rewards
+    reward = −(maintenance + inspection + ride quality + safety) × ``reward_scale``:
+    maintenance = possession (once per possession) + fasteners re-shimmed × rails × cost + grout m³
+    × cost + lift m³ × cost + lifted metres × cost; inspection = its cost (inspection-only
+    campaign); ride quality = Σ over the step's iterations ΔN × cost per pass × ride index²;
+    safety = the penalty once, on the unsafe pass. ``info`` holds each term as ``reward_*`` (they
+    sum exactly to the reward) and in currency as ``cost_*``.
+
+    ## Starting State
+    ``reset`` draws, with ``self.np_random`` in this order: v0's initial condition (cosine
+    amplitude, wavelength, position, soil strength, weak zone, options as v0's); the traffic
+    (s, g); the settlement events of the whole episode (hidden). No inspection has been done.
+    ``options`` pin v0's keys and ``traffic_volume_scale`` [0.1, 10],
+    ``traffic_growth_per_year`` [0, 0.2] 1/year (drawn anyway, so a pin shifts no other draw);
+    a bad key or value raises ``ConfigError`` naming it, and the env then holds no episode.
+
+    ## Episode End
+    *Terminated* at the horizon: the remaining time is observed and the horizon is part of the
+    problem (a track's service life), so it is a terminal state in Gymnasium's sense and SB3
+    must not bootstrap beyond it; and when a pass's wheel-unloading rate exceeds the safety
+    limit (penalty). *Truncated* only when the loop's ``max_iterations`` cap is reached, a
+    numerical cap outside the problem.
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | config | "v1" | ``configs/env`` name, path or an ``EnvConfigV1`` |
+    | numerics | "fast" | fidelity preset of the physics |
+    | observation_mode | "dict" | "dict" or "flat" |
+    | render_mode | None | not supported yet (None only) |
+
+    ## Version History
+    * v1: campaign decision, inspection, grout lifting, hidden traffic, settlement events,
+      recording-car observation, calendar decision epochs, horizon as termination (issue 9).
+    * v0: :class:`~track_env.env.environment.TrackMaintenanceEnv`.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        config: str | EnvConfigV1 = "v1",
+        numerics: str = "fast",
+        observation_mode: str = "dict",
+        render_mode: str | None = None,
+    ) -> None:
+        """Build the spaces and the physics model (no episode yet: call ``reset``)."""
+        cfg = config if isinstance(config, EnvConfigV1) else load_env_config_v1(config)
+        if observation_mode not in ("dict", "flat"):
+            raise ValueError(f"observation_mode = {observation_mode!r}; allowed: 'dict', 'flat'")
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r}; allowed: None (v1 has no render)")
+        self.env_config, self.numerics = cfg, numerics
+        self.observation_mode, self.render_mode = observation_mode, render_mode
+        self.base_config = base_config(cfg, numerics)
+        layout = make_layout(self.base_config)
+        self._window, self._beam_length = layout.window, layout.length
+        self.n_segments = cfg.n_segments
+        self.action_space = spaces.MultiDiscrete(action_nvec(cfg.n_segments))
+        self.observation_space = observation_space(cfg.n_segments, observation_mode)
+        self.cost_model = CostModelV1(cfg.costs, cfg.safety, cfg.reward_scale)
+        self._reference_stress: float | None = None
+        self.sim: LongTermSimulation | None = None
+        self.state: LongTermState | None = None
+
+    # ------------------------------------------------------------------------------------
+    def scenario_config(self, draws: dict[str, Any]) -> ScenarioConfig:
+        """The physics scenario of one episode: v0's draws plus traffic scale and growth."""
+        return scenario_config_v1(self.base_config, draws)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray] | np.ndarray, dict[str, Any]]:
+        """Start an episode: draw the hidden quantities and events, run the first pass.
+
+        Raises:
+            ConfigError: a bad option key or value (v0's options and
+                :data:`~track_env.env.scenario_v1.TRAFFIC_OPTIONS`); the env then holds no episode.
+        """
+        super().reset(seed=seed)
+        self.sim, self.state = None, None  # no half-built episode survives a failed reset
+        cfg = self.env_config
+        draws = draw_episode(
+            cfg, self.np_random, options, self._beam_length, 0.5 * sum(self._window)
+        )
+        config = self.scenario_config(draws)
+        self.events: SettlementEvents = draw_events(
+            self.np_random, cfg.events, *self._window, cfg.horizon_years
+        )
+        sim = LongTermSimulation(config, reference_stress=self._reference_stress)
+        self._reference_stress = sim.reference_stress
+        self.draws, self.current_config = draws, config
+        self.segments = Segments.over_window(sim, cfg.n_segments)
+        self.design = design_rail_level(sim)
+        state = sim.initial_state()
+        self.last_pass = sim.system.run_pass(condition=sim.condition(state))
+        self.profile = TrackProfile.from_pass(self.last_pass)
+        n = cfg.n_segments
+        self._inspection = np.zeros((n, 2))
+        self._inspected_at: float | None = None
+        self._worked_at = np.full(n, np.nan)
+        self.steps, self._step_years = 0, 0.0
+        self.sim, self.state = sim, state
+        return self._observation(), self._info_base()
+
+    # ------------------------------------------------------------------------------------
+    def _check_ready(self, what: str) -> None:
+        if self.sim is None:
+            raise RuntimeError(
+                f"call reset() before {what}: no episode is running "
+                "(never reset, or the last reset failed)"
+            )
+
+    @property
+    def years(self) -> float:
+        """Service years reached."""
+        return self.sim.years(self.state.passes)
+
+    def _measured(self) -> np.ndarray:
+        """Recording-car geometry per segment [mm], true + N(0, σ) noise, clipped at 0."""
+        seg, lay = self.segments, self.sim.system.layout
+        true = measured_geometry(
+            self.profile.rail_displacement,
+            self.design,
+            lay.fastener_x,
+            seg.fastener_segment,
+            self.n_segments,
+        )
+        m = self.env_config.measurement
+        if not m.enabled or m.noise_mm == 0.0:
+            return true
+        return np.maximum(true + self.np_random.normal(0.0, m.noise_mm, true.shape), 0.0)
+
+    def _inspect(self, profile: TrackProfile) -> None:
+        """Record the true gap depth and unsupported fraction per segment, now."""
+        self._inspection = inspection_result(
+            profile.gap, self.segments.spring_segment, self.n_segments
+        )
+        self._inspected_at = self.years
+
+    def _observation(self) -> dict[str, np.ndarray] | np.ndarray:
+        years, cfg = self.years, self.env_config
+        ind = self.last_pass.indices
+        acc = ind["carbody_acceleration_max_ms2"]
+        left = remaining_adjustment(self.sim, self.state) * 1e3
+        since = np.where(np.isnan(self._worked_at), years, years - self._worked_at)
+        inspected = self._inspected_at is not None
+        frac = min(years / cfg.horizon_years, 1.0)
+        parts = {
+            OBS_MEASURED: self._measured(),
+            OBS_DYNAMICS: [
+                ind["wheel_rail_force_max_kN"],
+                ind["wheel_unloading_rate"],
+                acc,
+                acc / cfg.safety.comfort_acceleration,
+            ],
+            OBS_INSPECTION: self._inspection,
+            OBS_INSPECTION_AGE: [years - (self._inspected_at or 0.0), float(inspected)],
+            OBS_MAINTENANCE: np.stack(
+                [
+                    segment_reduce(left, self.segments.fastener_segment, self.n_segments, "min"),
+                    since,
+                ],
+                axis=1,
+            ),
+            OBS_TIME: [frac, 1.0 - frac, self._step_years],
+        }
+        return build_observation(parts, self.observation_mode)
+
+    def action_masks(self) -> np.ndarray:
+        """Valid choices, flattened: 3 campaign flags, then 5 per segment (for MaskablePPO)."""
+        self._check_ready("action_masks()")
+        seg = np.ones((self.n_segments, SEGMENT_CHOICES), dtype=bool)
+        seg[:, SEG_RESHIM] = self._can_reshim()
+        return np.concatenate([np.ones(CAMPAIGNS, dtype=bool), seg.ravel()])
+
+    def _can_reshim(self) -> np.ndarray:
+        sim, state = self.sim, self.state
+        return can_adjust(sim, state, self.profile, self.design, self.segments)
+
+    # ------------------------------------------------------------------------------------
+    def _maintain(self, choices: np.ndarray) -> tuple[LongTermState, WorkDone]:
+        """One possession's work on the chosen segments (masked re-shims skipped, counted)."""
+        reshim_only = choices == SEG_RESHIM
+        allowed = self._can_reshim()
+        invalid = int(np.count_nonzero(reshim_only & ~allowed))
+        lift = (choices == SEG_LIFT) | (choices == SEG_LIFT_RESHIM)
+        # after a lift the re-shim is judged on the lifted track: never masked beforehand
+        adjust = (reshim_only & allowed) | (choices == SEG_LIFT_RESHIM)
+        state, done = apply_work_v1(
+            self.sim,
+            self.state,
+            self.profile,
+            self.design,
+            self.segments,
+            choices == SEG_GROUT,
+            lift,
+            adjust,
+            self.env_config.grout_lift,
+        )
+        return state, dataclasses.replace(done, invalid_choices=invalid)
+
+    def _mark_worked(self, before: LongTermState, after: LongTermState) -> None:
+        """Segments whose lift or shims changed count as worked now."""
+        seg = self.segments
+        lifted = seg.any_per_segment(after.lift != before.lift, on="spring")
+        shimmed = seg.any_per_segment(after.shims != before.shims, on="fastener")
+        self._worked_at[lifted | shimmed] = self.years
+
+    def _epoch_end_passes(self) -> float:
+        """Cumulative passes at the end of this step (the next epoch, or the horizon)."""
+        cfg, sim = self.env_config, self.sim
+        dt = cfg.decision_interval_years
+        end = cfg.horizon_years if dt is None else min((self.steps + 1) * dt, cfg.horizon_years)
+        return sim.horizon_passes(end)
+
+    def _iterate(self, driving: PassResult) -> tuple[list[dict[str, Any]], bool]:
+        """Settlement iterations up to the epoch end (one in ``null`` mode); updates the state.
+
+        Each iteration: the pass on the current state drives the law over ΔN (capped at the
+        epoch), the events' settlement at the new time enters ``external_settlement``, and
+        the pass on the new state drives the next iteration (the last one gives the
+        observation). Stops early on an unsafe pass.
+        """
+        sim, end = self.sim, self._epoch_end_passes()
+        max_it = sim.params.loop.max_iterations
+        spring_x = sim.system.layout.spring_x
+        records: list[dict[str, Any]] = []
+        unsafe = False
+        while True:
+            update = sim.advance(self.state, driving, max_passes=end - self.state.passes)
+            new = update.state
+            if len(self.events):
+                years = sim.years(new.passes)
+                new = new.replace(external_settlement=self.events.settlement(years, spring_x))
+            records.append(
+                {
+                    "iteration": new.iteration,
+                    "years": sim.years(new.passes),
+                    "delta_passes": update.delta_passes,
+                    "indices": dict(driving.indices),
+                }
+            )
+            unsafe = self.cost_model.unsafe(driving.indices)
+            self.state = new
+            driving = sim.system.run_pass(condition=sim.condition(new))
+            done = self.env_config.decision_interval_years is None
+            if unsafe or done or new.passes >= end * _END or new.iteration >= max_it:
+                break
+        self.last_pass = driving
+        self.profile = TrackProfile.from_pass(driving)
+        return records, unsafe
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        """Campaign (inspection or possession), then the settlement iterations of the step."""
+        self._check_ready("step()")
+        act = parse_action(action, self.n_segments)
+        campaign, choices = int(act[0]), act[1:]
+        years0 = self.years
+        done = WorkDone()
+        driving = self.last_pass
+        if campaign == CAMPAIGN_POSSESSION:
+            before = self.state
+            self.state, done = self._maintain(choices)
+            self._mark_worked(before, self.state)
+            if done.any:  # the pass on the maintained track drives the first iteration
+                driving = self.sim.system.run_pass(condition=self.sim.condition(self.state))
+            self._inspect(TrackProfile.from_pass(driving))  # the crews find the state they leave
+        elif campaign == CAMPAIGN_INSPECT:
+            self._inspect(self.profile)
+        records, unsafe = self._iterate(driving)
+        reward, reward_info = self.cost_model(
+            done,
+            [(r["delta_passes"], r["indices"]) for r in records],
+            possession=campaign == CAMPAIGN_POSSESSION,
+            inspection=campaign == CAMPAIGN_INSPECT,
+        )
+        self.steps += 1
+        self._step_years = self.years - years0
+        horizon = self.years >= self.env_config.horizon_years * (1 - 1e-9)
+        terminated = bool(unsafe or horizon)
+        capped = self.state.iteration >= self.sim.params.loop.max_iterations
+        truncated = bool(capped and not terminated)
+        info = self._info_base()
+        info.update(reward_info)
+        info.update(
+            {
+                "campaign": campaign,
+                "iterations": records,
+                "delta_passes": float(sum(r["delta_passes"] for r in records)),
+                "fasteners_adjusted": done.fasteners_adjusted,
+                "grout_volume_m3": done.grout_volume_m3,
+                "lift_volume_m3": done.lift_volume_m3,
+                "lifted_length_m": done.lifted_length_m,
+                "segments_adjusted": len(done.segments_adjusted),
+                "segments_grouted": len(done.segments_grouted),
+                "segments_lifted": len(done.segments_lifted),
+                "invalid_actions": done.invalid_choices,
+                "unsafe": bool(unsafe),
+            }
+        )
+        return self._observation(), reward, terminated, truncated, info
+
+    def _info_base(self) -> dict[str, Any]:
+        return {
+            "years": self.years,
+            "passes": self.state.passes,
+            "iteration": self.state.iteration,
+            "indices": dict(self.last_pass.indices),
+            "draws": dict(self.draws),
+            "events": self.events.summary(),
+        }
