@@ -125,6 +125,27 @@ class LongTermUpdate:
     driving_stress_Pa: np.ndarray
 
 
+def driving_pressure(result: PassResult, measure: str, spring_area: float) -> np.ndarray:
+    """Surface pressure per subgrade spring [Pa] (compression positive, ≥ 0) of one pass.
+
+    Args:
+        result: the pass.
+        measure: ``SettlementModelParams.stress_measure``: ``amplitude`` and ``deviator``
+            (spread below as a deviator) max − min of the pass; ``peak`` max;
+            ``above_self_weight`` max − the static contact pressure before the pass (the
+            self-weight of the track on the settled subgrade).
+        spring_area: area one subgrade spring stands for [m²] (force → pressure).
+    """
+    env = result.envelopes
+    if measure == "peak":
+        stress = env["subgrade_pressure_max_Pa"]
+    elif measure == "above_self_weight":
+        stress = env["subgrade_pressure_max_Pa"] - result.static.subgrade_force / spring_area
+    else:
+        stress = env["subgrade_pressure_max_Pa"] - env["subgrade_pressure_min_Pa"]
+    return np.maximum(stress, 0.0)
+
+
 def with_traffic(
     config: ScenarioConfig, volume_scale: float = 1.0, growth_per_year: float = 0.0
 ) -> ScenarioConfig:
@@ -183,6 +204,7 @@ class LongTermSimulation:
         )
         w0, w1 = lay.window
         self.zone = (lay.spring_x >= w0) & (lay.spring_x <= w1)
+        self.spring_area = self.system.model.spring_area
         # the differential settlement fades out over the zone's ends instead of stepping to
         # zero at its edges (a step would open artificial gaps there)
         taper = min(ZONE_TAPER, 0.25 * (w1 - w0))
@@ -227,12 +249,7 @@ class LongTermSimulation:
 
     def driving_stress(self, result: PassResult) -> np.ndarray:
         """Surface pressure per spring that drives settlement, from a pass [Pa]."""
-        env = result.envelopes
-        if self.params.settlement.stress_measure == "peak":
-            stress = env["subgrade_pressure_max_Pa"]
-        else:
-            stress = env["subgrade_pressure_max_Pa"] - env["subgrade_pressure_min_Pa"]
-        return np.maximum(stress, 0.0)
+        return driving_pressure(result, self.params.settlement.stress_measure, self.spring_area)
 
     def _reference_stress(self) -> float:
         """Driving pressure of the same vehicle on a flat, smooth track (window median) [Pa]."""
@@ -243,13 +260,9 @@ class LongTermSimulation:
         )
         system = TrackSystem(flat)
         result = system.run_pass()
-        env = result.envelopes
         w0, w1 = system.layout.window
         inside = (system.layout.spring_x >= w0) & (system.layout.spring_x <= w1)
-        if self.params.settlement.stress_measure == "peak":
-            stress = env["subgrade_pressure_max_Pa"]
-        else:
-            stress = env["subgrade_pressure_max_Pa"] - env["subgrade_pressure_min_Pa"]
+        stress = driving_pressure(result, self.params.settlement.stress_measure, self.spring_area)
         return float(np.median(stress[inside]))
 
     # ------------------------------------------------------------------------------------

@@ -43,6 +43,32 @@ class SoilLayer(Validated):
     )
     sublayers: int = param("", "depth slices [A]", default=4, lo=1, hi=100, plausible=(1, 100))
     source: str = param("", "", default="")
+    # strength parameters, used only by ``static_strength_model: mohr_coulomb``
+    cohesion: float = param(
+        "Pa",
+        "c [A] 1 kPa–500 kPa (compacted subgrade fills ≈ 10–50 kPa)",
+        default=2.0e4,
+        lo=0,
+        lo_open=True,
+        plausible=(1e3, 5e5),
+        doc="c > 0: a cohesionless slice would have zero strength at the surface",
+    )
+    friction_angle: float = param(
+        "deg",
+        "φ [A] 5–60° (compacted fills ≈ 25–40°)",
+        default=30.0,
+        lo=0,
+        hi=89,
+        plausible=(5.0, 60.0),
+    )
+    unit_weight: float = param(
+        "N/m³",
+        "γ [A] 12–26 kN/m³ (compacted fills ≈ 18–22 kN/m³)",
+        default=2.0e4,
+        lo=0,
+        lo_open=True,
+        plausible=(1.2e4, 2.6e4),
+    )
 
 
 @dataclass(frozen=True)
@@ -54,9 +80,30 @@ class SettlementModelParams(Validated):
         "",
         "which pass stress drives settlement",
         default="amplitude",
-        choices=("amplitude", "peak"),
+        choices=("amplitude", "peak", "above_self_weight", "deviator"),
         doc="amplitude: max − min contact pressure of the pass (the cyclic part); "
-        "peak: max contact pressure (self-weight included)",
+        "peak: max contact pressure (self-weight included); above_self_weight: max contact "
+        "pressure minus the static (self-weight) contact pressure before the pass, ≥ 0; "
+        "deviator: the amplitude pressure spread with depth as the deviator stress σ₁ − σ₃ "
+        "of a strip load (Li & Selig's σ_d is a triaxial deviator stress)",
+    )
+    static_strength_model: str = param(
+        "",
+        "how σ_s varies with depth [A]",
+        default="constant",
+        choices=("constant", "mohr_coulomb"),
+        doc="constant: each layer's static_strength; mohr_coulomb: the triaxial compressive "
+        "strength at the slice's overburden, σ_s = 2c·cos φ/(1 − sin φ) + 2·σ_v0·sin φ with "
+        "σ_v0 = Σγh above the slice and K0 = 1 − sin φ (Jaky)",
+    )
+    strength_scale: float = param(
+        "",
+        "[A] factor on every static strength σ_s (a calibration constant); 0.1–10",
+        default=1.0,
+        lo=0,
+        lo_open=True,
+        hi=100,
+        plausible=(0.1, 10.0),
     )
     attenuation: str = param(
         "",

@@ -12,6 +12,12 @@ so a pressure spike under one spring spreads along the track with depth as it do
 ground; for a uniform pressure this is the strip solution. ``boussinesq_strip``,
 ``two_to_one`` and ``none`` treat columns independently (transverse spreading only).
 
+``stress_measure: deviator`` turns the vertical stress into the deviator stress σ₁ − σ₃
+(the stress of Li & Selig's triaxial tests) with the strip ratio :func:`deviator_ratio`;
+``static_strength_model: mohr_coulomb`` replaces each layer's constant σ_s by the
+compressive strength at the slice's overburden (:func:`mohr_coulomb_strength`), and
+``strength_scale`` multiplies every σ_s (the calibration constant of the sensitivity study).
+
 Variable stress uses **strain hardening** (physics/README.md §4): the equivalent number of
 cycles that gives the current strain under the new stress,
 N_eq = (ε_prev/(a(σ/σ_s)^m))^{1/b}, then ε = a(σ/σ_s)^m (N_eq + ΔN)^b. Under constant stress
@@ -43,6 +49,36 @@ def strip_attenuation(depth: np.ndarray, width: float, method: str) -> np.ndarra
     if method == "none":
         return np.ones_like(z)
     raise ValueError(f"unknown attenuation method {method!r}")
+
+
+def deviator_ratio(depth: np.ndarray, width: float) -> np.ndarray:
+    """Ratio (σ₁ − σ₃)/σ_z on the centreline of a strip load of width B at ``depth`` [m].
+
+    Boussinesq/Flamant strip (e.g. Poulos & Davis 1974, §2.4) [S]: σ_z = p(α + sin α)/π and
+    σ₁ − σ₃ = 2p·sin α/π with α = 2·arctan(B/(2z)), so the ratio is 2 sin α/(α + sin α):
+    0 at the surface (all-round pressure under a wide load), → 1 at depth. The deviator
+    itself, 2p·sin α/π, peaks at z = B/2 and decays below.
+    """
+    z = np.asarray(depth, dtype=float)
+    alpha = 2.0 * np.arctan(width / (2.0 * np.maximum(z, 1e-12)))
+    return 2.0 * np.sin(alpha) / (alpha + np.sin(alpha))
+
+
+def mohr_coulomb_strength(
+    cohesion: np.ndarray,
+    friction_angle_deg: np.ndarray,
+    overburden: np.ndarray,
+) -> np.ndarray:
+    """Triaxial compressive strength (σ₁ − σ₃ at failure) [Pa] at an at-rest confinement.
+
+    σ_s = 2c·cos φ/(1 − sin φ) + 2·σ_v0·sin φ: the Mohr–Coulomb deviator at failure,
+    (2c·cos φ + 2σ₃·sin φ)/(1 − sin φ), with σ₃ = K0·σ_v0 and Jaky's K0 = 1 − sin φ [S].
+    """
+    phi = np.radians(np.asarray(friction_angle_deg, dtype=float))
+    sin = np.sin(phi)
+    return (
+        2.0 * np.asarray(cohesion) * np.cos(phi) / (1.0 - sin) + 2.0 * np.asarray(overburden) * sin
+    )
 
 
 def _corner(x: np.ndarray, y: np.ndarray, z: float) -> np.ndarray:
@@ -78,6 +114,7 @@ class SubgradeColumns:
     static_strength: np.ndarray  # σ_s [Pa]
     influence: tuple[np.ndarray, ...] | None  # per slice (n, n) matrices, or None
     ratio: np.ndarray  # uniform-pressure ratio σ_i/p per slice
+    component: np.ndarray | None = None  # deviator/vertical per slice; None = vertical stress
 
     @classmethod
     def from_params(
@@ -86,34 +123,61 @@ class SubgradeColumns:
         """Slice the configured layers below springs at ``x`` [m] with spacing [m]."""
         rows = []
         top = 0.0
+        weight_above = 0.0  # overburden σ_v0 at the layer top [Pa]
         for layer in params.layers:
             h = layer.thickness / layer.sublayers
             for k in range(layer.sublayers):
+                overburden = weight_above + (k + 0.5) * h * layer.unit_weight
                 rows.append(
-                    (h, top + (k + 0.5) * h, layer.a, layer.b, layer.m, layer.static_strength)
+                    (
+                        h,
+                        top + (k + 0.5) * h,
+                        layer.a,
+                        layer.b,
+                        layer.m,
+                        layer.static_strength,
+                        layer.cohesion,
+                        layer.friction_angle,
+                        overburden,
+                    )
                 )
             top += layer.thickness
+            weight_above += layer.thickness * layer.unit_weight
         arr = np.array(rows, dtype=float).T
+        strength = arr[5]
+        if params.static_strength_model == "mohr_coulomb":
+            strength = mohr_coulomb_strength(arr[6], arr[7], arr[8])
+        if params.strength_scale != 1.0:  # skipped at 1 so the default is bit for bit as before
+            strength = strength * params.strength_scale
         influence = None
         if params.attenuation == "boussinesq_rectangles":
             influence = tuple(rectangle_influence(x, width, spacing, z) for z in arr[1])
+        component = None
+        if params.stress_measure == "deviator":
+            component = deviator_ratio(arr[1], width)
         return cls(
             thickness=arr[0],
             depth=arr[1],
             a=arr[2],
             b=arr[3],
             m=arr[4],
-            static_strength=arr[5],
+            static_strength=strength,
             influence=influence,
             ratio=strip_attenuation(arr[1], width, params.attenuation),
+            component=component,
         )
 
     def stress(self, surface: np.ndarray) -> np.ndarray:
         """Stress [Pa] at every column and slice, shape (n_columns, n_slices)."""
         p = np.maximum(np.asarray(surface, dtype=float), 0.0)
         if self.influence is None:
-            return p[:, None] * self.ratio
-        return np.stack([a @ p for a in self.influence], axis=1)
+            vertical = p[:, None] * self.ratio
+        else:
+            vertical = np.stack([a @ p for a in self.influence], axis=1)
+        if self.component is None:
+            return vertical
+        # deviator: the vertical stress times the strip's (σ₁ − σ₃)/σ_z at the slice depth
+        return vertical * self.component
 
     def rate(self, stress: np.ndarray) -> np.ndarray:
         """Strain rate a·(σ/σ_s)^m [%] for slice stresses of shape (n_columns, n_slices)."""

@@ -181,6 +181,7 @@ def run_scenario(
     *,
     resume: bool = False,
     overwrite: bool = False,
+    config: ScenarioConfig | None = None,
 ) -> ScenarioResult:
     """Run (or resume) one scenario's baseline into ``out`` and collect its numbers.
 
@@ -192,6 +193,8 @@ def run_scenario(
         resume: continue from the folder's checkpoint (same settings only); a folder without
             one starts fresh, as when a study was stopped before this scenario.
         overwrite: replace a run already in the folder.
+        config: the resolved scenario to run instead of loading ``name`` with ``numerics``
+            (a study that varies the settlement law; ``name`` still labels the result).
 
     Returns:
         The collected result.
@@ -200,7 +203,7 @@ def run_scenario(
         RunExistsError: the folder holds a run and neither ``resume`` nor ``overwrite``.
         RuntimeError: the run stopped before the horizon (``max_iterations``).
     """
-    cfg = load_config(name, numerics=numerics)
+    cfg = load_config(name, numerics=numerics) if config is None else config
     t0 = last_log = time.perf_counter()
 
     def progress(rec: Any) -> None:

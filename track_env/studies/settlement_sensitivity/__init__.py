@@ -1,0 +1,1 @@
+"""Settlement-law sensitivity study (issue 12)."""
