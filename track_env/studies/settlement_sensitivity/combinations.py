@@ -4,7 +4,7 @@ A :class:`Combination` names a stress measure, a soil (the configured layering o
 Selig class for every layer), a static-strength model and a traffic volume. :func:`configure`
 turns a scenario's config into that combination with a given ``strength_scale`` (the free
 constant the calibration fixes). Everything else (layer thicknesses, attenuation, loop
-control) stays as configured.
+control but the iteration stop, MAX_ITERATIONS) stays as configured.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from track_env.physics.validation import ConfigError
 
 __all__ = [
     "DEFAULT_GRID",
+    "MAX_ITERATIONS",
     "MOHR_COULOMB_LAYERS",
     "SOIL_CLASSES",
     "Combination",
@@ -48,6 +49,11 @@ MOHR_COULOMB_LAYERS: tuple[tuple[float, float, float], ...] = (
 [A] typical of compacted subgrade fills; the calibration's strength scale absorbs their
 overall level, so what matters is the growth of σ_s with depth.
 """
+
+
+MAX_ITERATIONS = 1500
+"""Iteration stop of the study's runs [A]: a non-runaway 30-year run needs ≤ ~350 iterations
+of 0.1 mm; one that needs 1500 (≥ 150 mm of differential change) is reported as a runaway."""
 
 
 @dataclass(frozen=True)
@@ -146,7 +152,8 @@ def configure(cfg: ScenarioConfig, combo: Combination, strength_scale: float) ->
         )
     except ConfigError as exc:
         raise exc.within("longterm.settlement") from None
-    out = cfg.replace(longterm=dataclasses.replace(lt, settlement=settlement))
+    loop = dataclasses.replace(lt.loop, max_iterations=min(lt.loop.max_iterations, MAX_ITERATIONS))
+    out = cfg.replace(longterm=dataclasses.replace(lt, settlement=settlement, loop=loop))
     if combo.traffic_scale != 1.0:
         out = with_traffic(out, volume_scale=combo.traffic_scale)
     return out

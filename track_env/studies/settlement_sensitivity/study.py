@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from track_env.io.config_loader import load_config
-from track_env.io.results import atomic_write_json
+from track_env.io.results import RunFolder, atomic_write_json
 from track_env.studies.paper_baseline import SCENARIOS, findings, run_scenario
 from track_env.studies.paper_baseline.findings import Findings
 from track_env.studies.settlement_sensitivity.calibration import Calibration, calibrate
@@ -78,11 +78,19 @@ def run_combination(
     cal: Calibration = calibrate(flat, combo)
     logger.info("%s: strength scale %.4f", combo.name, cal.strength_scale)
     results = []
+    unfinished: dict[str, float] = {}
     for name in scenarios:
         cfg = configure(load_config(name, numerics=numerics), combo, cal.strength_scale)
-        results.append(
-            run_scenario(name, numerics, years, folder / name, resume=resume, config=cfg)
-        )
+        try:
+            results.append(
+                run_scenario(name, numerics, years, folder / name, resume=resume, config=cfg)
+            )
+        except RuntimeError:
+            # a runaway loop hits max_iterations before the horizon: record how far it got
+            # and judge the findings without it (a rerun with --resume stops there again)
+            rows = RunFolder(folder / name).rows()
+            unfinished[name] = float(rows[-1]["years"]) if rows else 0.0
+            logger.warning("%s/%s: stopped at %.3g years", combo.name, name, unfinished[name])
     found = findings(results)
     summary = {
         "combination": dataclasses.asdict(combo),
@@ -91,6 +99,7 @@ def run_combination(
         "years": years,
         "calibration": dataclasses.asdict(cal),
         "verdicts": verdicts(found),
+        "unfinished_years": unfinished,
         "findings": found.to_json(),
         "scenarios": {r.scenario: {"initial": r.initial, "final": r.final} for r in results},
     }
@@ -118,7 +127,15 @@ def table_lines(summaries: Sequence[dict[str, Any]]) -> list[str]:
     for s in summaries:
         cal, v = s["calibration"], s["verdicts"]
         f2 = "✓" if next(iter(v.values()))["f2_severe_evolve_most"] else "✗"
-        cells = [_cell(v[n]) if n in v else "–" for n in names]
+        stopped = s.get("unfinished_years", {})
+        cells = [
+            _cell(v[n])
+            if n in v
+            else f"runaway (stopped at {stopped[n]:.2g} y)"
+            if n in stopped
+            else "–"
+            for n in names
+        ]
         lines.append(
             f"| {s['name']} | {cal['strength_scale']:.3f} | {cal['settlement_30y_mm']:.2f} / "
             f"{cal['settlement_design_life_mm']:.2f} | {f2} | " + " | ".join(cells) + " |"

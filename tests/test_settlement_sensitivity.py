@@ -1,0 +1,214 @@
+"""Settlement-law sensitivity study (issue 12): new stress measures, σ_s models, calibration.
+
+Hand-checkable cases for each new option of the law, the calibration on the flat track, and
+the study script's resume.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from track_env.io.config_loader import load_config
+from track_env.physics.longterm import LongTermSimulation, driving_pressure
+from track_env.physics.longterm_params import SettlementModelParams, SoilLayer
+from track_env.physics.settlement import SubgradeColumns, deviator_ratio, mohr_coulomb_strength
+from track_env.physics.validation import ConfigError
+from track_env.studies.settlement_sensitivity.calibration import (
+    TARGET_CYCLES,
+    TARGET_MM,
+    TOLERANCE,
+    calibrate,
+)
+from track_env.studies.settlement_sensitivity.combinations import (
+    DEFAULT_GRID,
+    SOIL_CLASSES,
+    Combination,
+    configure,
+)
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _one_layer(**settlement) -> SettlementModelParams:
+    layer = SoilLayer(
+        name="clay",
+        thickness=6.0,
+        a=1.1,
+        b=0.16,
+        m=2.0,
+        static_strength=2.0e5,
+        sublayers=12,
+        cohesion=2.0e4,
+        friction_angle=30.0,
+        unit_weight=2.0e4,
+    )
+    return SettlementModelParams(layers=(layer,), **settlement)
+
+
+def test_deviator_is_the_flamant_strip_value_and_decays_below_half_the_width():
+    """Uniform p on a strip B: σ₁ − σ₃ = 2p·sin α/π, 0 at the surface, max 2p/π at z = B/2."""
+    width, p = 3.4, 1.0e4
+    params = _one_layer(stress_measure="deviator", attenuation="boussinesq_strip")
+    x = np.arange(5) * 0.65
+    col = SubgradeColumns.from_params(params, x, 0.65, width)
+    dev = col.stress(np.full(5, p))[2]
+    alpha = 2 * np.arctan(width / (2 * col.depth))
+    np.testing.assert_allclose(dev, 2 * p * np.sin(alpha) / np.pi, rtol=1e-12)
+    assert deviator_ratio(np.array([1e-9]), width)[0] < 1e-8  # all-round pressure at z → 0
+    assert deviator_ratio(np.array([width / 2]), width)[0] == pytest.approx(2 / (np.pi / 2 + 1))
+    below = col.depth > width / 2
+    assert np.all(np.diff(dev[below]) < 0)  # decays with depth below z = B/2
+    vertical = SubgradeColumns.from_params(
+        dataclasses.replace(params, stress_measure="amplitude"), x, 0.65, width
+    ).stress(np.full(5, p))[2]
+    assert np.all(dev < vertical)  # the deviator never exceeds the vertical stress
+
+
+def test_mohr_coulomb_strength_grows_with_overburden_as_by_hand():
+    """c 20 kPa, φ 30°, γ 20 kN/m³: σ_s = 4c·cos 30° + 2·γz·sin 30° = 69.28 kPa + γz."""
+    params = _one_layer(static_strength_model="mohr_coulomb")
+    col = SubgradeColumns.from_params(params, np.zeros(1), 0.65, 3.4)
+    expected = 4 * 2.0e4 * math.cos(math.radians(30)) + 2.0e4 * col.depth
+    np.testing.assert_allclose(col.static_strength, expected, rtol=1e-12)
+    assert mohr_coulomb_strength(2.0e4, 30.0, 0.0) == pytest.approx(69282.03, rel=1e-6)
+    scaled = SubgradeColumns.from_params(
+        dataclasses.replace(params, strength_scale=2.5), np.zeros(1), 0.65, 3.4
+    )
+    np.testing.assert_allclose(scaled.static_strength, 2.5 * expected, rtol=1e-12)
+
+
+def test_default_combination_leaves_the_law_bit_for_bit_unchanged():
+    """configure(default, k = 1) builds the same columns as the shipped config."""
+    cfg = load_config("cosine_l10m_a20mm", numerics="fast")
+    same = configure(cfg, Combination(), 1.0)
+    assert same.longterm.settlement == cfg.longterm.settlement
+    x = np.arange(8) * 0.65
+    a = SubgradeColumns.from_params(cfg.longterm.settlement, x, 0.65, 3.4)
+    b = SubgradeColumns.from_params(same.longterm.settlement, x, 0.65, 3.4)
+    assert np.array_equal(a.static_strength, b.static_strength) and b.component is None
+
+
+def test_above_self_weight_is_peak_minus_the_static_pressure(track_system):
+    """On a gapped wave: ≥ 0, = max(peak − static, 0), and ≤ the amplitude measure."""
+    system = track_system("cosine_l10m_a20mm")
+    result = system.run_pass()
+    area = system.model.spring_area
+    above = driving_pressure(result, "above_self_weight", area)
+    peak = driving_pressure(result, "peak", area)
+    amplitude = driving_pressure(result, "amplitude", area)
+    static = result.static.subgrade_force / area
+    assert np.all(above >= 0.0)
+    np.testing.assert_array_equal(above, np.maximum(peak - static, 0.0))
+    assert np.all(above <= amplitude + 1e-6)
+    # the track's self-weight: somewhere the static pressure is a real part of the peak
+    assert np.max(static) > 5e3 and np.max(peak - above) > 5e3
+
+
+@pytest.mark.parametrize("label", ["amplitude-default-constant-t1", "deviator-CH-mohr_coulomb-t1"])
+def test_calibration_hits_its_target_through_the_physics_code(label):
+    """The fitted σ_s scale gives 2 mm at 4e6 cycles when the simulation itself is rebuilt."""
+    flat = load_config("flat", numerics="fast")
+    combo = Combination.parse(label)
+    cal = calibrate(flat, combo)
+    assert cal.settlement_at_target_mm == pytest.approx(TARGET_MM, rel=TOLERANCE)
+    sim = LongTermSimulation(configure(flat, combo, cal.strength_scale))
+    strain = sim.column.strain_after(np.zeros((1, len(sim.column.b))), sim.reference_rate, 4e6)
+    assert TARGET_CYCLES == 4e6
+    assert sim.column.settlement(strain)[0] * 1e3 == pytest.approx(TARGET_MM, rel=1e-9)
+    assert cal.within_limit and TARGET_MM < cal.settlement_design_life_mm < 15.0
+    uncalibrated = LongTermSimulation(configure(flat, combo, 1.0))
+    s1 = uncalibrated.column.settlement(
+        uncalibrated.column.strain_after(
+            np.zeros((1, len(sim.column.b))), uncalibrated.reference_rate, 4e6
+        )
+    )[0]
+    assert abs(s1 * 1e3 - TARGET_MM) > 0.05  # the calibration had something to do
+
+
+def test_combinations_parse_and_reject_unknown_soil():
+    """Labels round-trip; the grid covers every measure and soil class; a bad soil is named."""
+    for combo in DEFAULT_GRID:
+        assert Combination.parse(combo.name) == combo
+    assert {c.stress_measure for c in DEFAULT_GRID} == {
+        "amplitude",
+        "peak",
+        "above_self_weight",
+        "deviator",
+    }
+    assert set(SOIL_CLASSES) <= {c.soil for c in DEFAULT_GRID}
+    with pytest.raises(ConfigError, match="soil"):
+        Combination(soil="SM")
+    cfg = configure(load_config("flat", numerics="fast"), Combination(soil="ML"), 1.0)
+    assert all(
+        (lay.a, lay.b, lay.m) == SOIL_CLASSES["ML"] for lay in cfg.longterm.settlement.layers
+    )
+
+
+def _numbers(path: Path) -> list[dict]:
+    """The summaries without wall times."""
+    data = json.loads(path.read_text())["combinations"]
+    for s in data:
+        for block in s["scenarios"].values():
+            block.pop("wall_time_s", None)
+    return data
+
+
+@pytest.mark.slow
+def test_script_resumes_to_identical_numbers(tmp_path, monkeypatch):
+    """An interrupted sweep continued with --resume ends with the uninterrupted numbers."""
+    from track_env.baseline import run_baseline  # noqa: PLC0415
+
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    sys.modules.pop("settlement_sensitivity", None)
+    import settlement_sensitivity  # noqa: PLC0415
+
+    label, scen = "above_self_weight-default-constant-t1", "cosine_l10m_a20mm"
+    args = ["--years", "0.003", "--combinations", label, "--scenarios", "flat", scen]
+    assert (
+        settlement_sensitivity.main(
+            [*args, "--out", str(tmp_path / "a"), "--json", str(tmp_path / "a.json")]
+        )
+        == 0
+    )
+    # interrupt: a partial run of the cosine scenario, then the sweep with --resume
+    combo = Combination.parse(label)
+    cal = calibrate(load_config("flat", numerics="fast"), combo)
+    cfg = configure(load_config(scen, numerics="fast"), combo, cal.strength_scale)
+    part = run_baseline(cfg, tmp_path / "b" / label / scen, years=0.003, stop_after=3)
+    assert part.iterations == 3 and not part.final_indices
+    out_b = ["--out", str(tmp_path / "b"), "--json", str(tmp_path / "b.json"), "--resume"]
+    assert settlement_sensitivity.main([*args, *out_b]) == 0
+    a, b = _numbers(tmp_path / "a.json"), _numbers(tmp_path / "b.json")
+    assert a == b
+    assert (
+        a[0]["scenarios"][scen]["final"]["gap_max_mm"]
+        != a[0]["scenarios"][scen]["initial"]["gap_max_mm"]
+    )
+
+
+@pytest.mark.slow
+def test_initial_cycle_offset_moves_the_opening_state_and_shares_are_consistent():
+    """N₀ = 0 opens on the untrafficked track; N₀ = 1e5 opens after the first drop of stress."""
+    from track_env.studies.settlement_sensitivity.first_passes import early_shares  # noqa: PLC0415
+
+    cfg = load_config("cosine_l10m_a20mm", numerics="fast")
+    fresh = early_shares(cfg, 0.0, years=0.2)
+    first_pass = LongTermSimulation(cfg).system.run_pass().indices
+    assert fresh.at_opening["subgrade_stress_max_kPa"] == first_pass["subgrade_stress_max_kPa"]
+    later = early_shares(cfg, 1.0e5, years=0.2)
+    # the pre-opening traffic has already closed part of the gap and relieved the stress
+    assert later.at_opening["gap_max_mm"] < fresh.at_opening["gap_max_mm"] - 1.0
+    assert later.at_opening["subgrade_stress_max_kPa"] < fresh.at_opening["subgrade_stress_max_kPa"]
+    for res in (fresh, later):
+        q = "max_abs_profile_change_mm"
+        assert res.at_opening[q] == 0.0  # measured from opening
+        # the profile change only grows, so its share is monotone in time and ≤ 1
+        day, month, year = (res.share[q][t] for t in ("day", "month", "year"))
+        assert 0.0 <= day <= month <= year <= 1.0

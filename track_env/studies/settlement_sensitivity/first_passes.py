@@ -1,0 +1,104 @@
+"""Issue 12 item 5: how much of the 30-year change happens in the first day, month and year.
+
+The power law N^b puts a large share of the strain into the first cycles, and a real line
+opens after a settlement-observation period and commissioning runs. An initial cycle offset
+N₀ models that: the loop first runs N₀ equivalent load cycles of the same vehicle (the
+pre-opening traffic; its settlement is part of the state at opening), then the horizon from
+opening. For each response, the share of its change from opening to the horizon that is
+already reached 1 day, 1 month and 1 year after opening is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from track_env.physics import ScenarioConfig
+from track_env.physics.longterm import LongTermSimulation
+
+__all__ = ["EARLY_YEARS", "QUANTITIES", "EarlyShare", "early_shares"]
+
+EARLY_YEARS = {"day": 1.0 / 365.0, "month": 1.0 / 12.0, "year": 1.0}
+"""The early times after opening [years]."""
+
+QUANTITIES = (
+    "subgrade_stress_max_kPa",
+    "gap_max_mm",
+    "unsupported_length_m",
+    "wheel_unloading_rate",
+    "max_abs_profile_change_mm",
+)
+"""Responses followed (pass indices, plus the profile change since opening)."""
+
+
+@dataclass(frozen=True)
+class EarlyShare:
+    """One scenario under one N₀.
+
+    Attributes:
+        initial_cycles: N₀, load cycles before opening.
+        at_opening: the responses of the pass at opening.
+        at_horizon: the responses of the pass at the horizon.
+        share: response → {"day"|"month"|"year": (value(t) − opening)/(horizon − opening)}.
+        values: response → {"day"|"month"|"year": value of the last pass at or before t}.
+        iterations: iterations after opening.
+    """
+
+    initial_cycles: float
+    at_opening: dict[str, float]
+    at_horizon: dict[str, float]
+    share: dict[str, dict[str, float | None]]
+    values: dict[str, dict[str, float]]
+    iterations: int
+
+
+def _values(sim: LongTermSimulation, state, opening: np.ndarray, indices: dict) -> dict:
+    change = np.max(np.abs(sim.settlement(state) - opening)) * 1e3
+    return {**{k: indices[k] for k in QUANTITIES[:-1]}, "max_abs_profile_change_mm": change}
+
+
+def early_shares(cfg: ScenarioConfig, initial_cycles: float, years: float = 30.0) -> EarlyShare:
+    """Run ``cfg`` with N₀ = ``initial_cycles`` pre-opening cycles, then ``years`` more.
+
+    Args:
+        cfg: the scenario (its long-term law as configured).
+        initial_cycles: N₀ ≥ 0, equivalent load cycles before opening.
+        years: horizon after opening [years].
+    """
+    sim = LongTermSimulation(cfg)
+    state = sim.initial_state()
+    t0 = sim.years(initial_cycles / sim.cycles_per_pass) if initial_cycles > 0 else 0.0
+    if t0 > 0:
+        for _, after in sim.run(state, years=t0):
+            state = after
+    opening = sim.settlement(state)
+    start_it = state.iteration
+    times, rows = [], []
+    for record, new in sim.run(state, years=t0 + years):
+        # the pass of each iteration ran on the state before it (at record.passes_before)
+        times.append(sim.years(record.passes_before) - t0)
+        rows.append(_values(sim, state, opening, record.indices))
+        state = new
+    final = sim.final_pass(state)
+    end = _values(sim, state, opening, final.indices)
+    times.append(years)
+    rows.append(end)
+    first = rows[0]
+    share: dict[str, dict[str, float | None]] = {}
+    values: dict[str, dict[str, float]] = {}
+    for key in QUANTITIES:
+        total = end[key] - first[key]
+        share[key], values[key] = {}, {}
+        for label, t in EARLY_YEARS.items():
+            i = int(np.searchsorted(times, t, side="right")) - 1  # last pass at or before t
+            values[key][label] = rows[i][key]
+            share[key][label] = (rows[i][key] - first[key]) / total if total else None
+    return EarlyShare(
+        initial_cycles=initial_cycles,
+        at_opening=first,
+        at_horizon=end,
+        share=share,
+        values=values,
+        iterations=state.iteration - start_it,
+    )
