@@ -41,7 +41,7 @@ class EarlyShare:
         at_opening: the responses of the pass at opening.
         at_horizon: the responses of the pass at the horizon.
         share: response → {"day"|"month"|"year": (value(t) − opening)/(horizon − opening)}.
-        values: response → {"day"|"month"|"year": value of the last pass at or before t}.
+        values: response → {"day"|"month"|"year": value of the pass at that time}.
         iterations: iterations after opening.
     """
 
@@ -74,26 +74,23 @@ def early_shares(cfg: ScenarioConfig, initial_cycles: float, years: float = 30.0
             state = after
     opening = sim.settlement(state)
     start_it = state.iteration
-    times, rows = [], []
-    for record, new in sim.run(state, years=t0 + years):
-        # the pass of each iteration ran on the state before it (at record.passes_before)
-        times.append(sim.years(record.passes_before) - t0)
-        rows.append(_values(sim, state, opening, record.indices))
-        state = new
-    final = sim.final_pass(state)
-    end = _values(sim, state, opening, final.indices)
-    times.append(years)
-    rows.append(end)
-    first = rows[0]
+    first = _values(sim, state, opening, sim.final_pass(state).indices)
+    # the loop stops exactly at each early time (ΔN is capped by the horizon it is given), so
+    # every value below is a pass on the state at that time, not the nearest iteration's
+    at: dict[str, dict[str, float]] = {}
+    for label, t in [*EARLY_YEARS.items(), ("horizon", years)]:
+        for _, after in sim.run(state, years=t0 + t):
+            state = after
+        at[label] = _values(sim, state, opening, sim.final_pass(state).indices)
+    end = at.pop("horizon")
     share: dict[str, dict[str, float | None]] = {}
     values: dict[str, dict[str, float]] = {}
     for key in QUANTITIES:
         total = end[key] - first[key]
-        share[key], values[key] = {}, {}
-        for label, t in EARLY_YEARS.items():
-            i = int(np.searchsorted(times, t, side="right")) - 1  # last pass at or before t
-            values[key][label] = rows[i][key]
-            share[key][label] = (rows[i][key] - first[key]) / total if total else None
+        values[key] = {label: at[label][key] for label in EARLY_YEARS}
+        share[key] = {
+            label: (at[label][key] - first[key]) / total if total else None for label in EARLY_YEARS
+        }
     return EarlyShare(
         initial_cycles=initial_cycles,
         at_opening=first,

@@ -110,7 +110,7 @@ def run_combination(
 def _cell(v: dict[str, Any]) -> str:
     """One table cell: F1 ✓/✗ (ratio) · F3 down/up counts."""
     f1 = "✓" if v["f1_small"] else "✗"
-    cell = f"{f1} {v['f1_ratio']:.2f}"
+    cell = f"{f1} {v['f1_ratio']:.3f}"
     if "f3_down" in v:
         cell += f" · {v['f3_down']}↓{v['f3_up']}↑"
     return cell
