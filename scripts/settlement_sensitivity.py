@@ -4,6 +4,7 @@ For each combination (stress measure × soil × static-strength model × traffic
 subset ``DEFAULT_GRID``) the strength scale is calibrated so a flat track settles 2 mm after
 4 × 10⁶ load cycles, then the seven paper scenarios run for ``--years`` (one resumable
 folder each) and the abstract's three findings are judged by the paper-baseline criterion.
+Writes ``table.md`` (after each combination) and ``sensitivity.png`` into ``--out``.
 
     python scripts/settlement_sensitivity.py --json results/sensitivity.json
     python scripts/settlement_sensitivity.py --resume --combinations amplitude-CH-constant-t1
@@ -23,6 +24,7 @@ from track_env.io.results import atomic_write_json, git_commit, jsonable
 from track_env.physics import ConfigError
 from track_env.studies.paper_baseline import SCENARIOS
 from track_env.studies.settlement_sensitivity.combinations import DEFAULT_GRID, Combination
+from track_env.studies.settlement_sensitivity.figure import SENSITIVITY_PNG, plot_sensitivity
 from track_env.studies.settlement_sensitivity.study import run_combination, table_lines
 
 PROG = "settlement_sensitivity.py"
@@ -77,6 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: interrupted; continue with --resume", file=sys.stderr)
         return 130
     print("\n".join(table_lines(summaries)))
+    plot_sensitivity(args.out / SENSITIVITY_PNG, summaries)
     if args.json:
         data = {
             "numerics": args.numerics,

@@ -212,3 +212,24 @@ def test_initial_cycle_offset_moves_the_opening_state_and_shares_are_consistent(
         # the profile change only grows, so its share is monotone in time and ≤ 1
         day, month, year = (res.share[q][t] for t in ("day", "month", "year"))
         assert 0.0 <= day <= month <= year <= 1.0
+
+
+def test_sensitivity_figure_marks_runaways_and_writes_a_png(tmp_path):
+    """One cell per (combination, cosine scenario); a runaway is a masked (grey) cell."""
+    from track_env.studies.settlement_sensitivity.figure import (  # noqa: PLC0415
+        plot_sensitivity,
+        sensitivity_figure,
+    )
+
+    verdict = {"f1_small": True, "f1_ratio": 0.03, "f3_down": 5, "f3_up": 1}
+    summaries = [
+        {"name": "a", "verdicts": {"cosine_l10m_a10mm": verdict}, "unfinished_years": {}},
+        {"name": "b", "verdicts": {}, "unfinished_years": {"cosine_l10m_a10mm": 4.9}},
+    ]
+    image = sensitivity_figure(summaries).axes[0].images[0].get_array()
+    assert image.shape == (2, 6) and not image.mask[0, 0] and image.mask[1, 0]
+    assert image[0, 0] == pytest.approx(0.03)
+    texts = [t.get_text() for t in sensitivity_figure(summaries).axes[0].texts]
+    assert "runaway" in texts and "0.030\n5↓ 1↑" in texts
+    path = plot_sensitivity(tmp_path / "s.png", summaries)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
