@@ -233,3 +233,22 @@ def test_sensitivity_figure_marks_runaways_and_writes_a_png(tmp_path):
     assert "runaway" in texts and "0.030\n5↓ 1↑" in texts
     path = plot_sensitivity(tmp_path / "s.png", summaries)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_runaway_variants_change_only_the_numerics_and_respect_the_iteration_stop():
+    """2 springs per bay doubles the springs; the iteration stop ends a run early."""
+    from track_env.studies.settlement_sensitivity.runaway import (  # noqa: PLC0415
+        VARIANTS,
+        run_variant,
+        variant,
+    )
+
+    cfg = load_config("cosine_l20m_a20mm", numerics="fast")
+    two = variant(cfg, VARIANTS["2 springs per bay"])
+    assert two.longterm == cfg.longterm and two.settlement == cfg.settlement
+    base = run_variant(cfg, years=30.0, max_iterations=2)
+    refined = run_variant(two, years=30.0, max_iterations=2)
+    assert base["iterations"] == refined["iterations"] == 2 and base["years_reached"] < 1.0
+    assert refined["springs"] == 2 * base["springs"] + 1
+    with pytest.raises(ConfigError, match="time_step"):
+        variant(cfg, {"time_step": -1.0})
