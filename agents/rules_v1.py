@@ -1,0 +1,302 @@
+"""Hand-written maintenance rules for the v1 environment (``TrackMaintenance-v1``).
+
+The v1 action is ``MultiDiscrete([3] + [5] * n_segments)``: component 0 is the campaign
+(0 nothing, 1 inspection only, 2 possession) and the segment choices (0 nothing, 1 re-shim,
+2 grout gaps, 3 grout lift, 4 grout lift + re-shim) apply only under a possession. Both rules
+have SB3's ``predict(observation, state, episode_start, deterministic, action_masks)`` like
+:mod:`agents.rules`, accept the ``Dict`` or flat observation, batched or not, and replace a
+masked choice by the nearest valid one (:func:`agents.obs_v1.apply_masks_v1`).
+
+* :class:`ScheduleRuleV1` — a fixed schedule: a possession every ``period_years`` (``None``:
+  one campaign at t = 0), nothing in between. At each possession a fixed recipe: segments
+  whose *measured* rail deviation exceeds ``work_deviation_mm`` get grout lift + re-shim (the
+  lift restores support and level, the fasteners take the rest), every other segment "grout
+  gaps", which costs only where the crews find a gap (cost per m³). It never inspects
+  separately: it does not use what an inspection would tell.
+* :class:`ConditionRuleV1` — condition-based: a possession when the recording car's measured
+  deviation or 10 m mid-chord, the last inspection's gap, the pass's unloading rate or its
+  ride index exceeds its trigger; an inspection-only campaign every
+  ``inspection_interval_years`` otherwise. The possession's recipe is the schedule's, plus
+  grout lift where the last inspection found a gap deeper than ``work_gap_mm``.
+
+Both keep a small ``state`` (the schedule: the last campaign's period index, as
+:class:`agents.rules.PeriodicRule`; the condition rule: the last possession's time); pass
+it back in, as SB3's ``evaluate_policy`` does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
+from track_env.env.observation_v1 import (
+    CAMPAIGN_INSPECT,
+    CAMPAIGN_NONE,
+    CAMPAIGN_POSSESSION,
+    SEG_GROUT,
+    SEG_LIFT,
+    SEG_LIFT_RESHIM,
+    SEG_NOTHING,
+)
+
+__all__ = [
+    "CAMPAIGN_INSPECT",
+    "CAMPAIGN_NONE",
+    "CAMPAIGN_POSSESSION",
+    "RULES_V1",
+    "ConditionRuleV1",
+    "DoNothingV1",
+    "RuleV1",
+    "ScheduleRuleV1",
+    "make_rule_v1",
+]
+
+
+def _check(name: str, value: float | None, low: float = 0.0, allow_none: bool = False) -> None:
+    if value is None and allow_none:
+        return
+    if value is None or not (math.isfinite(value) and value >= low):
+        raise ValueError(f"{name} = {value!r}: must be a finite number ≥ {low:g}")
+
+
+@dataclass(frozen=True)
+class RuleV1:
+    """Base class: SB3's ``predict`` on top of :meth:`decide` for the v1 action space."""
+
+    name: ClassVar[str] = "rule_v1"
+
+    def params(self) -> dict[str, Any]:
+        """The rule's parameters (its dataclass fields)."""
+        return dataclasses.asdict(self)
+
+    def decide(self, obs: ObsV1, state: Any, episode_start: np.ndarray | None):
+        """``(B, 1 + n)`` choices for a batch of observations, and the new state."""
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: Mapping[str, Any] | np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+        action_masks: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, Any]:
+        """The rule's action, with SB3's ``predict`` signature.
+
+        Args:
+            observation: a v1 ``Dict`` or flat observation, optionally batched.
+            state: what the previous call returned; ``None`` at the start.
+            episode_start: booleans per batch entry (``VecEnv`` ``dones``), or ``None``.
+            deterministic: ignored (rules are deterministic).
+            action_masks: ``env.action_masks()`` (batched: one row per entry), or ``None``.
+
+        Returns:
+            ``(action, state)``: ``(1 + n,)`` or ``(batch, 1 + n)`` int64.
+        """
+        del deterministic
+        obs, batched = view_observation(observation)
+        start = None
+        if episode_start is not None:
+            start = np.asarray(episode_start, dtype=bool).reshape(obs.batch)
+        actions, state = self.decide(obs, state, start)
+        actions = np.asarray(actions, dtype=np.int64).reshape(obs.batch, 1 + obs.n_segments)
+        if action_masks is not None:
+            actions = apply_masks_v1(actions, action_masks)
+        return (actions if batched else actions[0]), state
+
+
+def _recipe(obs: ObsV1, work_deviation_mm: float, work_gap_mm: float | None) -> np.ndarray:
+    """Segment choices ``(B, n)`` of a possession: lift + re-shim the deviating, grout the rest.
+
+    A segment whose measured deviation exceeds ``work_deviation_mm`` is lifted and re-shimmed
+    (or, where no fastener range is left, the mask turns it into a lift). ``work_gap_mm``: a
+    segment whose last inspection found a deeper gap is lifted too (``None``: not used).
+    Everything else is "grout gaps": the crews fill what they find, paid per m³.
+    """
+    deviating = obs.deviation_mm > work_deviation_mm
+    choice = np.where(deviating, SEG_LIFT_RESHIM, SEG_GROUT)
+    if work_gap_mm is not None:
+        gap = obs.inspected & (obs.inspection_gap_mm > work_gap_mm)
+        choice = np.where(gap & ~deviating, SEG_LIFT, choice)
+    return choice
+
+
+def _assemble(campaign: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Action rows ``(B, 1 + n)``; segment choices zeroed outside a possession (ignored)."""
+    seg = np.where((campaign == CAMPAIGN_POSSESSION)[:, None], segments, SEG_NOTHING)
+    return np.concatenate([campaign[:, None], seg], axis=1).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class DoNothingV1(RuleV1):
+    """No campaign ever: the settlement and the events run their course."""
+
+    name: ClassVar[str] = "do_nothing"
+
+    def decide(self, obs, state, episode_start):  # noqa: D102
+        return np.zeros((obs.batch, 1 + obs.n_segments), dtype=np.int64), state
+
+
+@dataclass(frozen=True)
+class ScheduleRuleV1(RuleV1):
+    """A possession every ``period_years`` (at 0, P, 2P, … years), nothing in between.
+
+    The possession falls on the first decision at or after each multiple of the period; with
+    ``period_years=None`` there is one campaign, at the first decision (t = 0). The schedule
+    is stateful: ``state`` holds the last campaign's period index per batch entry.
+
+    Args:
+        period_years: years between possessions; ``None`` for a single one at t = 0.
+        horizon_years: the env's horizon (converts the observed time fraction into years).
+        work_deviation_mm: measured deviation above which a segment is lifted + re-shimmed [mm].
+    """
+
+    name: ClassVar[str] = "schedule"
+    period_years: float | None = 5.0
+    horizon_years: float = 30.0
+    work_deviation_mm: float = 1.5
+    _eps: ClassVar[float] = 1e-6  # the float32 time fraction: a boundary reached counts
+
+    def __post_init__(self) -> None:
+        _check("period_years", self.period_years, low=1e-3, allow_none=True)
+        _check("horizon_years", self.horizon_years, low=1e-3)
+        _check("work_deviation_mm", self.work_deviation_mm)
+
+    def decide(self, obs, state, episode_start):  # noqa: D102
+        years = obs.elapsed_fraction * self.horizon_years
+        if self.period_years is None:
+            period = np.zeros(obs.batch)  # only index 0: one campaign
+        else:
+            period = np.floor(years / self.period_years + self._eps)
+        last = np.full(obs.batch, -1.0) if state is None else np.array(state, dtype=np.float64)
+        last = last.reshape(obs.batch)
+        if episode_start is not None:
+            last[episode_start] = -1.0
+        due = period > last
+        campaign = np.where(due, CAMPAIGN_POSSESSION, CAMPAIGN_NONE)
+        actions = _assemble(campaign, _recipe(obs, self.work_deviation_mm, None))
+        return actions, np.where(due, period, last)
+
+
+@dataclass(frozen=True)
+class ConditionRuleV1(RuleV1):
+    """Possessions when measured condition crosses a trigger; inspections at an interval.
+
+    A possession is taken when any of: a segment's measured rail deviation exceeds
+    ``trigger_deviation_mm``; its measured 10 m mid-chord exceeds ``trigger_chord_mm``; the
+    last inspection found a gap deeper than ``trigger_gap_mm`` (in a segment not worked on
+    since: a possession's own inspection shows what the crews left); the pass's wheel-unloading
+    rate exceeds ``trigger_unloading``; its ride index (car-body acceleration / comfort limit,
+    what the ride-quality cost grows with) exceeds ``trigger_ride_index``. Otherwise an
+    inspection-only campaign when the last inspection is ``inspection_interval_years`` old or
+    older (``None``: never). The possession's recipe is the schedule's
+    (:class:`ScheduleRuleV1`) plus grout lift where the last inspection found a gap deeper
+    than ``work_gap_mm``. No possession within ``cooldown_years`` of the last one (what a
+    possession could not fix would otherwise call one at every decision); ``state`` holds the
+    years of the last possession per batch entry (pass it back in, as SB3 does).
+
+    Args:
+        trigger_deviation_mm: measured deviation that calls a possession [mm].
+        trigger_chord_mm: measured 10 m mid-chord that calls a possession [mm].
+        trigger_gap_mm: inspected gap depth that calls a possession [mm].
+        trigger_unloading: wheel-unloading rate that calls a possession [-].
+        trigger_ride_index: ride index that calls a possession [-].
+        inspection_interval_years: years between inspections; ``None``: never inspect.
+        work_deviation_mm: at a possession, deviation above which to lift + re-shim [mm].
+        work_gap_mm: at a possession, inspected gap above which to lift [mm].
+        cooldown_years: least time between two possessions [year].
+        horizon_years: the env's horizon (converts the observed time fraction into years).
+    """
+
+    name: ClassVar[str] = "condition"
+    trigger_deviation_mm: float = 4.0
+    trigger_chord_mm: float = 3.0
+    trigger_gap_mm: float = 2.0
+    trigger_unloading: float = 0.6
+    trigger_ride_index: float = 1.0
+    inspection_interval_years: float | None = 2.0
+    work_deviation_mm: float = 1.5
+    work_gap_mm: float = 1.0
+    cooldown_years: float = 1.0
+    horizon_years: float = 30.0
+
+    def __post_init__(self) -> None:
+        for name in ("trigger_deviation_mm", "trigger_chord_mm", "trigger_gap_mm"):
+            _check(name, getattr(self, name))
+        _check("trigger_unloading", self.trigger_unloading)
+        _check("trigger_ride_index", self.trigger_ride_index)
+        _check("inspection_interval_years", self.inspection_interval_years, 1e-3, True)
+        _check("work_deviation_mm", self.work_deviation_mm)
+        _check("work_gap_mm", self.work_gap_mm)
+        _check("cooldown_years", self.cooldown_years)
+        _check("horizon_years", self.horizon_years, low=1e-3)
+
+    def decide(self, obs, state, episode_start):  # noqa: D102
+        fresh_gap = obs.inspected & (obs.inspection_gap_mm > self.trigger_gap_mm)
+        # a gap found before the last work on that segment has been treated since
+        fresh_gap &= obs.inspection_age_years <= obs.years_since_work
+        trigger = (
+            np.any(obs.deviation_mm > self.trigger_deviation_mm, axis=1)
+            | np.any(obs.chord_mm > self.trigger_chord_mm, axis=1)
+            | np.any(fresh_gap, axis=1)
+            | (obs.unloading_rate > self.trigger_unloading)
+            | (obs.ride_index > self.trigger_ride_index)
+        )
+        inspect = np.zeros(obs.batch, dtype=bool)
+        if self.inspection_interval_years is not None:
+            age = obs.inspection_age_years.min(axis=1)  # elapsed time if never inspected
+            # half a decision step of tolerance: an interval equal to the step inspects at
+            # every step, not at every other one (float32 ages)
+            inspect = age + 0.5 * obs.step_years >= self.inspection_interval_years
+        years = obs.elapsed_fraction * self.horizon_years
+        last = np.full(obs.batch, -np.inf) if state is None else np.array(state, np.float64)
+        last = last.reshape(obs.batch)
+        if episode_start is not None:
+            last[episode_start] = -np.inf
+        possess = trigger & (years - last + 0.5 * obs.step_years >= self.cooldown_years)
+        campaign = np.where(
+            possess, CAMPAIGN_POSSESSION, np.where(inspect, CAMPAIGN_INSPECT, CAMPAIGN_NONE)
+        )
+        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm)
+        return _assemble(campaign, recipe), np.where(possess, years, last)
+
+
+RULES_V1: dict[str, type[RuleV1]] = {
+    DoNothingV1.name: DoNothingV1,
+    ScheduleRuleV1.name: ScheduleRuleV1,
+    ConditionRuleV1.name: ConditionRuleV1,
+}
+"""v1 rule classes by name."""
+
+
+def make_rule_v1(kind: str, horizon_years: float | None = None, **params: Any) -> RuleV1:
+    """A v1 rule by name with the given parameters (defaults for the rest).
+
+    Args:
+        kind: a key of :data:`RULES_V1`.
+        horizon_years: the env's horizon; required by ``schedule`` unless in ``params``.
+        **params: the rule's parameters.
+
+    Raises:
+        ValueError: for an unknown name or parameter, or a missing horizon.
+    """
+    if kind not in RULES_V1:
+        raise ValueError(f"unknown v1 rule {kind!r}; known: {', '.join(RULES_V1)}")
+    cls = RULES_V1[kind]
+    names = {f.name for f in dataclasses.fields(cls)}
+    if "horizon_years" in names and "horizon_years" not in params:
+        if horizon_years is None:
+            raise ValueError(f"rule {kind!r} needs horizon_years")
+        params["horizon_years"] = float(horizon_years)
+    unknown = set(params) - names
+    if unknown:
+        raise ValueError(
+            f"rule {kind!r} has no parameter(s) {sorted(unknown)}; it has {sorted(names)}"
+        )
+    return cls(**params)
