@@ -1,0 +1,87 @@
+"""Training data for the pass surrogate: physics passes on states drawn like the v1 env's.
+
+Issue 10 item 2. Writes ``.npz`` shards and ``manifest.json`` into ``--out``
+(:mod:`track_env.surrogate.dataset`); run it again with the same arguments to continue a
+killed run (finished shards are kept; the result is identical to an uninterrupted run), or
+with a larger ``--samples`` to extend it. A folder made with other settings is refused.
+
+    python scripts/surrogate_data.py --samples 20000 --out results/surrogate_data --workers 2
+    python scripts/surrogate_data.py --samples 400 --out /tmp/sd --full-share 0.05 --seed 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from track_env.physics import ConfigError
+from track_env.surrogate.dataset import DataSpec, generate
+from track_env.surrogate.sampling import SamplingParams
+
+PROG = "surrogate_data.py"
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, required=True, help="passes wanted")
+    parser.add_argument("--out", required=True, metavar="DIR")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--full-share", type=float, default=0.05, help="episodes on full, [0, 1]")
+    parser.add_argument("--chain-length", type=int, default=8, help="samples per episode")
+    parser.add_argument("--shard-episodes", type=int, default=25, help="episodes per shard")
+    parser.add_argument("--env-config", default="v1", help="configs/env name of the v1 env")
+    parser.add_argument("--no-progress", action="store_true")
+    return parser
+
+
+def _progress_bar(enabled: bool):
+    """A callback (done, total) drawing a tqdm bar, or None."""
+    if not enabled:
+        return None, None
+    from tqdm import tqdm  # noqa: PLC0415
+
+    bar = tqdm(unit="pass", desc="surrogate data", smoothing=0.1)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update, bar
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    update, bar = _progress_bar(not args.no_progress)
+    try:
+        sampling = SamplingParams(
+            env_config=args.env_config,
+            full_share=args.full_share,
+            chain_length=args.chain_length,
+        )
+        spec = DataSpec(
+            samples=args.samples,
+            seed=args.seed,
+            shard_episodes=args.shard_episodes,
+            sampling=sampling,
+        )
+        manifest = generate(spec, args.out, workers=args.workers, progress=update)
+    except (ConfigError, ValueError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; continue with the same command", file=sys.stderr)
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+    cost = manifest["seconds_per_sample"]
+    cost_text = "n/a" if cost is None else f"{cost * 1e3:.1f} ms"
+    print(f"{args.out}: {manifest['samples']} samples wanted; cost per sample {cost_text} (1 core)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

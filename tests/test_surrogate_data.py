@@ -1,0 +1,163 @@
+"""Surrogate training data (issue 10 item 2): reproducible samples, resumable shards, exact targets.
+
+Small specs on the fast preset (a few dozen passes), one full-preset episode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from track_env.physics import TrackSystem
+from track_env.physics.longterm import driving_pressure
+from track_env.surrogate.dataset import DataSpec, generate, load_shards, read_manifest, shard_path
+from track_env.surrogate.sampling import (
+    INPUT_FASTENER,
+    INPUT_SPRING,
+    OPERATIONS,
+    EpisodeSampler,
+    SamplingParams,
+    check_inputs,
+)
+
+FAST = SamplingParams(full_share=0.0, chain_length=4)
+SPEC = DataSpec(samples=24, seed=7, shard_episodes=2, sampling=FAST)  # 6 episodes, 3 shards
+
+
+@pytest.fixture(scope="module")
+def sampler() -> EpisodeSampler:
+    return EpisodeSampler(FAST)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory, sampler) -> tuple:
+    folder = tmp_path_factory.mktemp("surrogate") / "data"
+    manifest = generate(SPEC, folder)
+    return folder, manifest
+
+
+def test_sample_reproducible_from_its_index(data) -> None:
+    folder, _ = data
+    stored = load_shards(folder, "fast")
+    fresh = EpisodeSampler(FAST)  # a new process would start like this: no shared state
+    for k in (17, 2):
+        one = fresh.sample(SPEC.seed, k)
+        row = int(np.flatnonzero(stored["index"] == k)[0])
+        assert one.index == k and one.op == stored["op"][row]
+        np.testing.assert_array_equal(one.spring, stored["spring"][row])
+        np.testing.assert_array_equal(one.fastener, stored["fastener"][row])
+        np.testing.assert_array_equal(one.stress, stored["stress"][row])
+    # another seed gives another state
+    other = fresh.sample(SPEC.seed + 1, 17)
+    assert not np.array_equal(other.spring[0], stored["spring"][17])
+
+
+def test_shards_hold_every_sample_once_with_the_manifest_grid(data) -> None:
+    folder, manifest = data
+    stored = load_shards(folder, "fast")
+    np.testing.assert_array_equal(np.sort(stored["index"]), np.arange(SPEC.samples))
+    grid = manifest["grids"]["fast"]
+    assert stored["spring"].shape == (24, len(INPUT_SPRING), grid["n_springs"])
+    assert stored["fastener"].shape == (24, len(INPUT_FASTENER), grid["n_fasteners"])
+    assert stored["indices"].shape == (24, len(manifest["index_keys"]))
+    assert manifest["seconds_per_sample"] > 0
+    assert set(stored["op"][stored["index"] % 4 == 0]) == {0}  # step 0 is the reset state
+    assert read_manifest(folder)["config_fingerprint"] == manifest["config_fingerprint"]
+
+
+def test_resume_after_interruption_gives_identical_shards(data, tmp_path) -> None:
+    folder, _ = data
+    calls = []
+
+    def stop_after_first_shard(done: int, total: int) -> None:
+        calls.append(done)
+        if len(calls) == 2:  # (0, total) first, then one call per finished shard
+            raise KeyboardInterrupt
+
+    target = tmp_path / "resumed"
+    with pytest.raises(KeyboardInterrupt):
+        generate(SPEC, target, progress=stop_after_first_shard)
+    assert shard_path(target, 0).exists() and not shard_path(target, 2).exists()
+    shard_path(target, 1).with_suffix(".npz.tmp").write_bytes(b"half-written")  # a killed write
+    before = shard_path(target, 0).stat().st_mtime_ns
+    generate(SPEC, target)
+    assert shard_path(target, 0).stat().st_mtime_ns == before  # kept, not recomputed
+    for k in range(SPEC.shards):
+        assert shard_path(target, k).read_bytes() == shard_path(folder, k).read_bytes()
+
+
+def test_targets_equal_a_direct_physics_pass_on_the_stored_inputs(data, sampler) -> None:
+    folder, _ = data
+    stored = load_shards(folder, "fast")
+    env = sampler.env("fast")
+    env.reset(seed=0)
+    system = TrackSystem(env.base_config)  # the preset's grid; the episode's draws not needed
+    measure = env.sim.params.settlement.stress_measure
+    keys = read_manifest(folder)["index_keys"]
+    # a worked (shimmed or lifted) state and a plain one: the inputs fix the pass entirely
+    worked = np.flatnonzero(np.any(stored["fastener"][:, 0] != 0, axis=1))
+    assert worked.size, "no shimmed state in the data: the test would miss the shims"
+    rows = [int(worked[0]), 0]
+    for row in rows:
+        spring, fastener = stored["spring"][row], stored["fastener"][row]
+        cond = system.with_condition(settlement=spring[0], shims=fastener[0])
+        result = system.run_pass(float(stored["speed_kmh"][row]), condition=cond)
+        np.testing.assert_allclose(result.static.gap, spring[4], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(result.static.rail_displacement, fastener[1], atol=1e-12)
+        stress = driving_pressure(result, measure, system.model.spring_area)
+        np.testing.assert_allclose(stored["stress"][row], stress, rtol=1e-9, atol=1e-6)
+        direct = np.array([result.indices[k] for k in keys])
+        np.testing.assert_allclose(stored["indices"][row], direct, rtol=1e-9, atol=1e-12)
+
+
+def test_inputs_pass_the_units_guard_and_a_unit_slip_is_refused(data, sampler) -> None:
+    folder, _ = data
+    stored = load_shards(folder, "fast")
+    system = sampler.env("fast").sim.system
+    for spring, fastener in zip(stored["spring"], stored["fastener"], strict=True):
+        check_inputs(system, spring, fastener)
+    assert np.max(stored["spring"][:, 0]) > 1e-3  # settlements of millimetres, in metres
+    slipped = stored["spring"][0].copy()
+    slipped[0] *= 1e3  # millimetres passed as metres
+    with pytest.raises(ValueError, match=r"settlement\[\d+\] = .* m is outside ±0.5 m"):
+        check_inputs(system, slipped, stored["fastener"][0])
+
+
+def test_manifest_refuses_mixing_configs(data, tmp_path) -> None:
+    folder, _ = data
+    other = DataSpec(samples=24, seed=7, shard_episodes=2, sampling=SamplingParams(chain_length=4))
+    with pytest.raises(ValueError, match="another configuration.*sampling"):
+        generate(other, folder)
+    with pytest.raises(ValueError, match="another configuration.*seed"):
+        generate(DataSpec(samples=24, seed=8, shard_episodes=2, sampling=FAST), folder)
+
+
+def test_operations_change_the_state_they_claim(sampler) -> None:
+    only = {f"weight_{op}": 0.0 for op in OPERATIONS[1:]}
+    advance = EpisodeSampler(
+        SamplingParams(full_share=0.0, chain_length=2, **{**only, "weight_advance": 1.0})
+    )
+    a0, a1 = advance.episode(3, 0)
+    assert a1.op == OPERATIONS.index("advance") and a1.years > a0.years
+    event = EpisodeSampler(
+        SamplingParams(full_share=0.0, chain_length=2, **{**only, "weight_event": 1.0})
+    )
+    e0, e1 = event.episode(3, 0)
+    assert e1.years == e0.years and np.max(e1.spring[2] - e0.spring[2]) > 1e-4  # ≥ 0.1 mm trough
+
+
+def test_full_share_puts_episodes_on_the_full_grid(tmp_path) -> None:
+    spec = DataSpec(samples=2, seed=1, sampling=SamplingParams(full_share=1.0, chain_length=2))
+    manifest = generate(spec, tmp_path / "full")
+    stored = load_shards(tmp_path / "full", "full")
+    assert stored["spring"].shape[-1] == manifest["grids"]["full"]["n_springs"]
+    assert manifest["grids"]["full"]["n_springs"] != manifest["grids"]["fast"]["n_springs"]
+    with pytest.raises(ValueError, match="no fast samples"):
+        load_shards(tmp_path / "full", "fast")
+
+
+def test_bad_counts_are_refused() -> None:
+    with pytest.raises(ValueError, match="samples = 0"):
+        DataSpec(samples=0)
+    with pytest.raises(ValueError, match="full_share"):
+        SamplingParams(full_share=1.5)

@@ -1,0 +1,353 @@
+"""States for the surrogate's training data, drawn like the maintenance environment v1's.
+
+One *episode* (index e) is a short chain of states of one v1 episode, every state with the
+physics pass on it; each pass is one *sample*, so sample k is step ``k % chain_length`` of
+episode ``k // chain_length``. Episode e draws everything from
+``numpy.random.default_rng([seed, e])``, so any sample is reproducible from its index alone
+(by regenerating its episode, ``chain_length`` passes at most).
+
+An episode: the preset (``full`` with probability ``full_share``, else ``fast``), then
+``env.reset`` with a drawn seed (the env's random initial settlement, weak zone, traffic and
+hidden settlement events), whose first pass is step 0; then ``chain_length − 1`` operations,
+each followed by a pass on the new state:
+
+* ``advance``: do-nothing traffic for a log-uniform number of years in
+  [``advance_years_min``, ``advance_years_max``] (points along the long-term trajectory): up
+  to ``ADVANCE_SUBSTEPS`` settlement updates of the law, all driven by the last pass (the
+  stress is frozen over the jump: a plausible state, cheaper than one pass per update), with
+  the episode's settlement events grown to the new time;
+* ``event``: a new settlement event at once (the env's event ranges, a uniform fraction of
+  its final depth), so troughs appear at any stage, not only where the Poisson draw put them;
+* ``random_work``: a possession with a random choice per segment (nothing, re-shim, grout,
+  grout lift, grout lift + re-shim; nothing with probability ½);
+* ``rule_work``: a rule-like possession: grout lift + re-shim where the gap exceeds a drawn
+  threshold, re-shim where the rail deviates from design by more than a drawn threshold.
+
+Speed is drawn uniformly in [``speed_kmh_min``, ``speed_kmh_max``] per pass (350 km/h, the
+env's, by default). Sign conventions: displacement and settlement downward positive, a shim
+or lift > 0 raises the rail or subgrade surface; SI units (m, N, Pa) unless a key says mm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from track_env.env.environment_v1 import TrackMaintenanceEnvV1
+from track_env.env.interventions import apply_work_v1, can_adjust
+from track_env.env.observation_v1 import (
+    SEG_GROUT,
+    SEG_LIFT,
+    SEG_LIFT_RESHIM,
+    SEG_RESHIM,
+    SEGMENT_CHOICES,
+    inspection_result,
+    measured_geometry,
+)
+from track_env.env.segments import TrackProfile
+from track_env.physics.condition import SETTLEMENT_LIMIT, SETTLEMENT_MEANING, check_profile
+from track_env.physics.longterm import LongTermState
+from track_env.physics.system import PassResult
+from track_env.physics.validation import ConfigError, Validated, param
+
+__all__ = [
+    "INPUT_SPRING",
+    "INPUT_FASTENER",
+    "OPERATIONS",
+    "PRESETS",
+    "Sample",
+    "SamplingParams",
+    "EpisodeSampler",
+]
+
+PRESETS = ("fast", "full")
+OPERATIONS = ("reset", "advance", "event", "random_work", "rule_work")
+"""Operation that led to a sample's state (``op`` code = index; step 0 is always ``reset``)."""
+
+INPUT_SPRING = (
+    "settlement",
+    "lift",
+    "external_settlement",
+    "static_slab",
+    "static_gap",
+    "static_subgrade_force",
+)
+"""Input profiles per subgrade spring: [m] except the force [N]."""
+INPUT_FASTENER = ("shims", "static_rail")
+"""Input profiles per fastener [m]."""
+
+ADVANCE_SUBSTEPS = 40
+"""Most settlement updates one ``advance`` makes on one frozen driving pass."""
+
+
+@dataclass(frozen=True)
+class SamplingParams(Validated):
+    """How states are drawn (all [A]: chosen to cover what the v1 env and its agents reach)."""
+
+    env_config: str = param("", "configs/env name of the v1 env", default="v1")
+    full_share: float = param(
+        "", "share of episodes on the full preset; [0, 1]", default=0.05, lo=0, hi=1
+    )
+    chain_length: int = param("", "samples (passes) per episode; [1, 100]", default=8, lo=1, hi=100)
+    advance_years_min: float = param(
+        "year", "shortest do-nothing jump; (0, 30]", default=0.05, lo=0, lo_open=True, hi=30
+    )
+    advance_years_max: float = param(
+        "year", "longest do-nothing jump; (0, 30]", default=10.0, lo=0, lo_open=True, hi=30
+    )
+    speed_kmh_min: float = param(
+        "km/h", "lowest speed; (0, 500]", default=350.0, lo=0, lo_open=True, hi=500
+    )
+    speed_kmh_max: float = param(
+        "km/h", "highest speed; (0, 500]", default=350.0, lo=0, lo_open=True, hi=500
+    )
+    weight_advance: float = param("", "weight of advance; ≥ 0", default=0.45, lo=0)
+    weight_event: float = param("", "weight of event; ≥ 0", default=0.15, lo=0)
+    weight_random_work: float = param("", "weight of random_work; ≥ 0", default=0.2, lo=0)
+    weight_rule_work: float = param("", "weight of rule_work; ≥ 0", default=0.2, lo=0)
+
+    def _check(self) -> None:
+        if not isinstance(self.chain_length, int) or isinstance(self.chain_length, bool):
+            raise ConfigError("chain_length", self.chain_length, "an integer in [1, 100]")
+        if self.advance_years_max < self.advance_years_min:
+            raise ConfigError("advance_years_max", self.advance_years_max, "≥ advance_years_min")
+        if self.speed_kmh_max < self.speed_kmh_min:
+            raise ConfigError("speed_kmh_max", self.speed_kmh_max, "≥ speed_kmh_min")
+        if self.op_weights.sum() <= 0:
+            raise ConfigError("weight_*", 0.0, "at least one operation weight > 0")
+
+    @property
+    def op_weights(self) -> np.ndarray:
+        """Probabilities of advance, event, random_work, rule_work (unnormalised)."""
+        return np.array(
+            [self.weight_advance, self.weight_event, self.weight_random_work, self.weight_rule_work]
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Sample:
+    """One pass on one state: the surrogate's inputs and targets (SI, see module text).
+
+    Attributes:
+        index: sample index (episode × chain_length + step).
+        preset: numerics preset of its grid.
+        op: code of the operation that made the state (:data:`OPERATIONS`).
+        years: service years of the state.
+        speed_kmh: vehicle speed [km/h].
+        spring: ``(len(INPUT_SPRING), n_springs)`` input profiles.
+        fastener: ``(len(INPUT_FASTENER), n_fasteners)`` input profiles.
+        stress: driving stress per spring [Pa] (``LongTermSimulation.driving_stress``).
+        indices: ``PassResult.indices`` of the pass.
+    """
+
+    index: int
+    preset: str
+    op: int
+    years: float
+    speed_kmh: float
+    spring: np.ndarray
+    fastener: np.ndarray
+    stress: np.ndarray
+    indices: dict[str, float]
+
+
+class EpisodeSampler:
+    """Draws episodes; keeps one env per preset (their reference stress is computed once).
+
+    Args:
+        params: how states are drawn.
+    """
+
+    def __init__(self, params: SamplingParams) -> None:
+        self.params = params
+        self._envs: dict[str, TrackMaintenanceEnvV1] = {}
+
+    def env(self, preset: str) -> TrackMaintenanceEnvV1:
+        """The (cached) v1 env on ``preset``."""
+        if preset not in self._envs:
+            self._envs[preset] = TrackMaintenanceEnvV1(self.params.env_config, numerics=preset)
+        return self._envs[preset]
+
+    def episode(self, seed: int, episode: int) -> list[Sample]:
+        """The ``chain_length`` samples of one episode (deterministic in seed and index)."""
+        p = self.params
+        rng = np.random.default_rng([seed, episode])
+        preset = "full" if rng.random() < p.full_share else "fast"
+        env = self.env(preset)
+        env.reset(seed=int(rng.integers(0, 2**31 - 1)))
+        if env.draws.get("irregularity_seed") is not None:
+            # the rail irregularity is no input of the surrogate: the pass would not be a
+            # function of the recorded inputs
+            raise ConfigError(
+                f"{p.env_config}: draws.irregularity", True, "false (no irregularity input)"
+            )
+        state, result = env.state, env.last_pass
+        speed = self._speed(rng)
+        if speed != result.speed_kmh:
+            result = env.sim.system.run_pass(speed, condition=env.sim.condition(state))
+        base = episode * p.chain_length
+        out = [self._sample(env, state, result, base, preset, 0)]
+        weights = p.op_weights / p.op_weights.sum()
+        for step in range(1, p.chain_length):
+            op = 1 + int(rng.choice(len(weights), p=weights))
+            state = self._operate(env, rng, OPERATIONS[op], state, result)
+            result = env.sim.system.run_pass(self._speed(rng), condition=env.sim.condition(state))
+            out.append(self._sample(env, state, result, base + step, preset, op))
+        return out
+
+    def sample(self, seed: int, index: int) -> Sample:
+        """Sample ``index`` alone (regenerates its episode)."""
+        n = self.params.chain_length
+        return self.episode(seed, index // n)[index % n]
+
+    # ------------------------------------------------------------------------------------
+    def _speed(self, rng: np.random.Generator) -> float:
+        p = self.params
+        # always drawn, so a fixed speed range does not shift the stream of other draws
+        u = rng.random()
+        return float(p.speed_kmh_min + u * (p.speed_kmh_max - p.speed_kmh_min))
+
+    def _operate(
+        self,
+        env: TrackMaintenanceEnvV1,
+        rng: np.random.Generator,
+        op: str,
+        state: LongTermState,
+        result: PassResult,
+    ) -> LongTermState:
+        if op == "advance":
+            return self._advance(env, rng, state, result)
+        if op == "event":
+            return self._event(env, rng, state)
+        choices = (
+            self._random_choices(env, rng)
+            if op == "random_work"
+            else self._rule_choices(env, rng, state, result)
+        )
+        return self._work(env, state, result, choices)
+
+    def _advance(self, env, rng, state: LongTermState, result: PassResult) -> LongTermState:
+        """Do-nothing traffic over a log-uniform number of years (frozen driving pass)."""
+        p, sim = self.params, env.sim
+        lo, hi = math.log(p.advance_years_min), math.log(p.advance_years_max)
+        years = sim.years(state.passes) + math.exp(rng.uniform(lo, hi))
+        years = min(years, env.env_config.horizon_years)
+        end = sim.horizon_passes(years)
+        spring_x = sim.system.layout.spring_x
+        for _ in range(ADVANCE_SUBSTEPS):
+            if state.passes >= end * (1 - 1e-12):
+                break
+            state = sim.advance(state, result, max_passes=end - state.passes).state
+        if len(env.events):
+            ext = env.events.settlement(sim.years(state.passes), spring_x)
+            state = state.replace(external_settlement=ext)
+        return state
+
+    def _event(self, env, rng, state: LongTermState) -> LongTermState:
+        """A new settlement event now: a cosine trough at a fraction of its final depth."""
+        ev, (w0, w1) = env.env_config.events, env.sim.system.layout.window
+        centre = rng.uniform(w0, w1)
+        lam = rng.uniform(ev.wavelength_min_m, ev.wavelength_max_m)
+        depth = rng.uniform(ev.depth_min_mm, ev.depth_max_mm) * 1e-3 * rng.uniform(0.1, 1.0)
+        x = env.sim.system.layout.spring_x
+        trough = np.where(
+            np.abs(x - centre) <= 0.5 * lam,
+            depth * 0.5 * (1.0 + np.cos(2.0 * np.pi * (x - centre) / lam)),
+            0.0,
+        )
+        old = state.external_settlement
+        old = np.zeros_like(trough) if old is None else old
+        return state.replace(external_settlement=old + trough)
+
+    def _random_choices(self, env, rng) -> np.ndarray:
+        n = env.n_segments
+        work = rng.integers(1, SEGMENT_CHOICES, n)
+        return np.where(rng.random(n) < 0.5, 0, work)
+
+    def _rule_choices(self, env, rng, state: LongTermState, result: PassResult) -> np.ndarray:
+        """Grout lift + re-shim where gapped, re-shim where the rail deviates (drawn limits)."""
+        profile, seg, n = TrackProfile.from_pass(result), env.segments, env.n_segments
+        gap_mm = inspection_result(profile.gap, seg.spring_segment, n)[:, 0]
+        lay = env.sim.system.layout
+        dev_mm = measured_geometry(
+            profile.rail_displacement, env.design, lay.fastener_x, seg.fastener_segment, n
+        )[:, 0]
+        gap_limit, dev_limit = rng.uniform(0.1, 3.0), rng.uniform(0.5, 6.0)
+        choices = np.where(dev_mm > dev_limit, SEG_RESHIM, 0)
+        return np.where(gap_mm > gap_limit, SEG_LIFT_RESHIM, choices)
+
+    def _work(self, env, state: LongTermState, result: PassResult, choices) -> LongTermState:
+        """One possession's work, as the env does it (masked re-shims skipped)."""
+        sim, seg, profile = env.sim, env.segments, TrackProfile.from_pass(result)
+        allowed = can_adjust(sim, state, profile, env.design, seg)
+        lift = (choices == SEG_LIFT) | (choices == SEG_LIFT_RESHIM)
+        adjust = ((choices == SEG_RESHIM) & allowed) | (choices == SEG_LIFT_RESHIM)
+        grout = choices == SEG_GROUT
+        new, _ = apply_work_v1(
+            sim, state, profile, env.design, seg, grout, lift, adjust, env.env_config.grout_lift
+        )
+        return new
+
+    def _sample(self, env, state, result: PassResult, index, preset, op) -> Sample:
+        sim = env.sim
+        n_s = sim.system.layout.n_springs
+        ext = state.external_settlement
+        spring = np.stack(
+            [
+                result.envelopes["settlement_m"],
+                state.lift,
+                np.zeros(n_s) if ext is None else ext,
+                result.static.slab_displacement,
+                result.static.gap,
+                result.static.subgrade_force,
+            ]
+        )
+        fastener = np.stack([result.envelopes["shims_m"], result.static.rail_displacement])
+        check_inputs(sim.system, spring, fastener)
+        return Sample(
+            index=int(index),
+            preset=preset,
+            op=int(op),
+            years=float(sim.years(state.passes)),
+            speed_kmh=float(result.speed_kmh),
+            spring=spring,
+            fastener=fastener,
+            stress=sim.driving_stress(result),
+            indices=dict(result.indices),
+        )
+
+
+def check_inputs(system: Any, spring: np.ndarray, fastener: np.ndarray) -> None:
+    """Raise ``ValueError`` unless a sample's inputs pass the physics' units guard.
+
+    Settlement, lift and external settlement within ±``SETTLEMENT_LIMIT`` m, shims within the
+    fastener's adjustment range (``TrackSystem.check_condition``), static displacements and gap
+    finite and within ±``SETTLEMENT_LIMIT`` m, the subgrade force finite and ≥ 0 N.
+    """
+    names = dict(zip(INPUT_SPRING, spring, strict=True))
+    n_s, n_f = system.layout.n_springs, system.layout.n_fasteners
+    limit = (-SETTLEMENT_LIMIT, SETTLEMENT_LIMIT)
+    for key in ("settlement", "lift", "external_settlement", "static_slab", "static_gap"):
+        check_profile(
+            key,
+            names[key],
+            bounds=limit,
+            meaning=SETTLEMENT_MEANING,
+            size=n_s,
+            per="subgrade spring",
+        )
+    check_profile(
+        "static_rail",
+        fastener[1],
+        bounds=limit,
+        meaning=SETTLEMENT_MEANING,
+        size=n_f,
+        per="fastener",
+    )
+    force = names["static_subgrade_force"]
+    if not (np.all(np.isfinite(force)) and np.all(force >= 0.0)):
+        raise ValueError("static_subgrade_force must be finite and ≥ 0 N (compression positive)")
+    system.check_condition(system.with_condition(settlement=spring[0], shims=fastener[0]))
