@@ -61,6 +61,7 @@ def test_shards_hold_every_sample_once_with_the_manifest_grid(data) -> None:
     assert stored["fastener"].shape == (24, len(INPUT_FASTENER), grid["n_fasteners"])
     assert stored["indices"].shape == (24, len(manifest["index_keys"]))
     assert manifest["seconds_per_sample"] > 0
+    assert manifest["counts"] == {"fast": SPEC.samples, "full": 0}
     assert set(stored["op"][stored["index"] % 4 == 0]) == {0}  # step 0 is the reset state
     assert read_manifest(folder)["config_fingerprint"] == manifest["config_fingerprint"]
 
@@ -151,6 +152,7 @@ def test_full_share_puts_episodes_on_the_full_grid(tmp_path) -> None:
     manifest = generate(spec, tmp_path / "full")
     stored = load_shards(tmp_path / "full", "full")
     assert stored["spring"].shape[-1] == manifest["grids"]["full"]["n_springs"]
+    assert manifest["counts"] == {"fast": 0, "full": 2}
     assert manifest["grids"]["full"]["n_springs"] != manifest["grids"]["fast"]["n_springs"]
     with pytest.raises(ValueError, match="no fast samples"):
         load_shards(tmp_path / "full", "fast")
@@ -161,3 +163,15 @@ def test_bad_counts_are_refused() -> None:
         DataSpec(samples=0)
     with pytest.raises(ValueError, match="full_share"):
         SamplingParams(full_share=1.5)
+
+
+def test_more_samples_extend_a_folder_to_what_a_fresh_run_gives(data, tmp_path) -> None:
+    folder, _ = data
+    target = tmp_path / "grown"
+    small = DataSpec(samples=20, seed=7, shard_episodes=2, sampling=FAST)  # last shard: 1 episode
+    generate(small, target)
+    assert shard_path(target, 2).read_bytes() != shard_path(folder, 2).read_bytes()
+    manifest = generate(SPEC, target)  # the short last shard is recomputed with 2 episodes
+    assert manifest["samples"] == SPEC.samples
+    for k in range(SPEC.shards):
+        assert shard_path(target, k).read_bytes() == shard_path(folder, k).read_bytes()

@@ -179,8 +179,8 @@ def shard_arrays(samples: list[Sample], episodes: range, index_keys: list[str]) 
 _WORKER: EpisodeSampler | None = None
 
 
-def _make_shard(args: tuple[DataSpec, int, str, list[str]]) -> tuple[int, int, float]:
-    """Compute and write shard k (in a worker process or in-process); returns (k, n, seconds)."""
+def _make_shard(args: tuple[DataSpec, int, str, list[str]]) -> tuple[int, dict, float]:
+    """Compute and write shard k (in a worker or in-process): (k, samples per preset, seconds)."""
     global _WORKER
     spec, k, folder, index_keys = args
     if _WORKER is None or _WORKER.params != spec.sampling:
@@ -190,7 +190,8 @@ def _make_shard(args: tuple[DataSpec, int, str, list[str]]) -> tuple[int, int, f
     samples = [s for e in episodes for s in _WORKER.episode(spec.seed, e)]
     arrays = shard_arrays(samples, episodes, index_keys)
     atomic_write_bytes(shard_path(Path(folder), k), npz_bytes(arrays))
-    return k, len(samples), time.perf_counter() - t0
+    counts = {p: sum(s.preset == p for s in samples) for p in PRESETS}
+    return k, counts, time.perf_counter() - t0
 
 
 def _shard_done(spec: DataSpec, folder: Path, k: int) -> bool:
@@ -281,8 +282,9 @@ def generate(
     jobs = [(spec, k, str(folder), index_keys) for k in todo]
     global _WORKER
     _WORKER = sampler  # in-process shards reuse the envs built for the fingerprint
-    for k, count, seconds in _run(jobs, workers):
-        manifest["shards"][f"{k:05d}"] = {"samples": count, "seconds": seconds}
+    for k, counts, seconds in _run(jobs, workers):
+        count = sum(counts.values())
+        manifest["shards"][f"{k:05d}"] = {"samples": count, **counts, "seconds": seconds}
         done += count
         atomic_write_json(folder / MANIFEST, _with_cost(manifest))
         if progress:
@@ -311,6 +313,7 @@ def _with_cost(manifest: dict[str, Any]) -> dict[str, Any]:
     n = sum(s["samples"] for s in shards)
     seconds = sum(s["seconds"] for s in shards)
     manifest["seconds_per_sample"] = seconds / n if n else None
+    manifest["counts"] = {p: sum(s.get(p, 0) for s in shards) for p in PRESETS}
     return manifest
 
 

@@ -79,7 +79,7 @@ INPUT_SPRING = (
 INPUT_FASTENER = ("shims", "static_rail")
 """Input profiles per fastener [m]."""
 
-ADVANCE_SUBSTEPS = 40
+ADVANCE_SUBSTEPS = 200
 """Most settlement updates one ``advance`` makes on one frozen driving pass."""
 
 
@@ -96,7 +96,7 @@ class SamplingParams(Validated):
         "year", "shortest do-nothing jump; (0, 30]", default=0.05, lo=0, lo_open=True, hi=30
     )
     advance_years_max: float = param(
-        "year", "longest do-nothing jump; (0, 30]", default=10.0, lo=0, lo_open=True, hi=30
+        "year", "longest do-nothing jump; (0, 30]", default=30.0, lo=0, lo_open=True, hi=30
     )
     speed_kmh_min: float = param(
         "km/h", "lowest speed; (0, 500]", default=350.0, lo=0, lo_open=True, hi=500
