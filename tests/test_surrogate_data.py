@@ -145,6 +145,12 @@ def test_operations_change_the_state_they_claim(sampler) -> None:
     )
     e0, e1 = event.episode(3, 0)
     assert e1.years == e0.years and np.max(e1.spring[2] - e0.spring[2]) > 1e-4  # ≥ 0.1 mm trough
+    # troughs persist and events only deepen: external settlement never falls along a chain
+    mixed = {**only, "weight_event": 1.0, "weight_advance": 1.0}
+    chain = EpisodeSampler(SamplingParams(full_share=0.0, chain_length=8, **mixed)).episode(4, 1)
+    assert {s.op for s in chain[1:]} == {OPERATIONS.index("advance"), OPERATIONS.index("event")}
+    ext = np.array([s.spring[2] for s in chain])
+    assert np.all(np.diff(ext, axis=0) >= -1e-15) and ext[-1].max() > 1e-4
 
 
 def test_full_share_puts_episodes_on_the_full_grid(tmp_path) -> None:

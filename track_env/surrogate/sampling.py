@@ -237,13 +237,18 @@ class EpisodeSampler:
         years = min(years, env.env_config.horizon_years)
         end = sim.horizon_passes(years)
         spring_x = sim.system.layout.spring_x
+        years0 = sim.years(state.passes)
         for _ in range(ADVANCE_SUBSTEPS):
             if state.passes >= end * (1 - 1e-12):
                 break
             state = sim.advance(state, result, max_passes=end - state.passes).state
         if len(env.events):
-            ext = env.events.settlement(sim.years(state.passes), spring_x)
-            state = state.replace(external_settlement=ext)
+            # the episode's events grow by what they grew over the jump; troughs added by an
+            # ``event`` operation stay (the env itself would overwrite, having none of those)
+            grown = env.events.settlement(sim.years(state.passes), spring_x)
+            grown = grown - env.events.settlement(years0, spring_x)
+            old = state.external_settlement
+            state = state.replace(external_settlement=grown if old is None else old + grown)
         return state
 
     def _event(self, env, rng, state: LongTermState) -> LongTermState:
