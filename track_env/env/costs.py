@@ -30,8 +30,22 @@ RAILS = 2
 """Rails per track: the model carries one, the work is done on both."""
 
 
+class _PassLimits:
+    """Ride index and safety check of a pass, shared by the v0 and v1 cost models."""
+
+    safety: SafetyParams
+
+    def ride_index(self, indices: Mapping[str, float]) -> float:
+        """Peak car-body acceleration of a pass / the comfort limit (dimensionless)."""
+        return indices["carbody_acceleration_max_ms2"] / self.safety.comfort_acceleration
+
+    def unsafe(self, indices: Mapping[str, float]) -> bool:
+        """Whether a pass's wheel-unloading rate exceeds the safety limit."""
+        return bool(indices["wheel_unloading_rate"] > self.safety.unloading_rate_limit)
+
+
 @dataclass(frozen=True)
-class CostModel:
+class CostModel(_PassLimits):
     """Costs and reward of a step from the work done and the pass on the maintained track.
 
     Attributes:
@@ -43,14 +57,6 @@ class CostModel:
     costs: CostParams
     safety: SafetyParams
     reward_scale: float
-
-    def ride_index(self, indices: Mapping[str, float]) -> float:
-        """Peak car-body acceleration of a pass / the comfort limit (dimensionless)."""
-        return indices["carbody_acceleration_max_ms2"] / self.safety.comfort_acceleration
-
-    def unsafe(self, indices: Mapping[str, float]) -> bool:
-        """Whether a pass's wheel-unloading rate exceeds the safety limit."""
-        return bool(indices["wheel_unloading_rate"] > self.safety.unloading_rate_limit)
 
     def __call__(
         self, work: WorkDone, delta_passes: float, indices: Mapping[str, float]
@@ -127,7 +133,7 @@ class CostParamsV1(Validated):
 
 
 @dataclass(frozen=True)
-class CostModelV1:
+class CostModelV1(_PassLimits):
     """Costs and reward of one v1 step: one campaign decision, then several iterations.
 
     reward = −(maintenance + inspection + ride quality + safety) × ``reward_scale`` with
@@ -148,14 +154,6 @@ class CostModelV1:
     costs: CostParamsV1
     safety: SafetyParams
     reward_scale: float
-
-    def ride_index(self, indices: Mapping[str, float]) -> float:
-        """Peak car-body acceleration of a pass / the comfort limit (dimensionless)."""
-        return indices["carbody_acceleration_max_ms2"] / self.safety.comfort_acceleration
-
-    def unsafe(self, indices: Mapping[str, float]) -> bool:
-        """Whether a pass's wheel-unloading rate exceeds the safety limit."""
-        return bool(indices["wheel_unloading_rate"] > self.safety.unloading_rate_limit)
 
     def __call__(
         self,
