@@ -309,9 +309,26 @@ def make_rule(kind: str, horizon_years: float | None = None, **params: float) ->
     Raises:
         ValueError: for an unknown name or parameter.
     """
-    if kind not in RULES:
-        raise ValueError(f"unknown rule {kind!r}; known: {', '.join(RULES)}")
-    cls = RULES[kind]
+    return build_rule(RULES, kind, horizon_years, params)
+
+
+def build_rule(
+    registry: Mapping[str, type],
+    kind: str,
+    horizon_years: float | None,
+    params: dict[str, Any],
+    family: str = "rule",
+) -> Any:
+    """``registry[kind](**params)``, with the horizon filled in and every name checked.
+
+    Shared by the v0 rules and the v1 rules (:func:`agents.rules_v1.make_rule_v1`).
+
+    Raises:
+        ValueError: for an unknown name or parameter, or a missing horizon.
+    """
+    if kind not in registry:
+        raise ValueError(f"unknown {family} {kind!r}; known: {', '.join(registry)}")
+    cls = registry[kind]
     names = {f.name for f in dataclasses.fields(cls)}
     if "horizon_years" in names and "horizon_years" not in params:
         if horizon_years is None:

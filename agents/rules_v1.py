@@ -35,6 +35,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
+from agents.rules import build_rule
 from track_env.env.observation_v1 import (
     CAMPAIGN_INSPECT,
     CAMPAIGN_NONE,
@@ -286,17 +287,4 @@ def make_rule_v1(kind: str, horizon_years: float | None = None, **params: Any) -
     Raises:
         ValueError: for an unknown name or parameter, or a missing horizon.
     """
-    if kind not in RULES_V1:
-        raise ValueError(f"unknown v1 rule {kind!r}; known: {', '.join(RULES_V1)}")
-    cls = RULES_V1[kind]
-    names = {f.name for f in dataclasses.fields(cls)}
-    if "horizon_years" in names and "horizon_years" not in params:
-        if horizon_years is None:
-            raise ValueError(f"rule {kind!r} needs horizon_years")
-        params["horizon_years"] = float(horizon_years)
-    unknown = set(params) - names
-    if unknown:
-        raise ValueError(
-            f"rule {kind!r} has no parameter(s) {sorted(unknown)}; it has {sorted(names)}"
-        )
-    return cls(**params)
+    return build_rule(RULES_V1, kind, horizon_years, params, family="v1 rule")

@@ -21,21 +21,11 @@ import numpy as np
 
 from track_env.io.config_loader import load_config
 from track_env.physics import TrackSystem
-from track_env.physics.indices import max_in
+from track_env.physics.indices import FIDELITY_TOLERANCE, HEADLINE_INDICES, max_in
 from track_env.physics.reference import reference_pass
 
-HEADLINE = (
-    "wheel_rail_force_max_kN",
-    "wheel_rail_force_min_kN",
-    "wheel_unloading_rate",
-    "carbody_acceleration_max_ms2",
-    "fastener_force_max_kN",
-    "subgrade_stress_max_kPa",
-    "rail_deflection_max_mm",
-)
 SPEED_TARGET = 8.0
 FAST_TARGET = 10.0
-FAST_TOLERANCE = 0.05
 
 
 def _median_time(fn, repeat: int) -> tuple[float, object]:
@@ -84,7 +74,7 @@ def benchmark(scenario: str, speed_kmh: float, repeat: int, ref_repeat: int) -> 
     fast_system.run_pass(speed_kmh=speed_kmh, n_steps=10)
     t_fast, fast = _median_time(lambda: fast_system.run_pass(speed_kmh=speed_kmh), repeat)
     fast_diff = {
-        k: (fast.indices[k] - result.indices[k]) / abs(result.indices[k]) for k in HEADLINE
+        k: (fast.indices[k] - result.indices[k]) / abs(result.indices[k]) for k in HEADLINE_INDICES
     }
     n = result.n_steps
     out = {
@@ -120,7 +110,7 @@ def benchmark(scenario: str, speed_kmh: float, repeat: int, ref_repeat: int) -> 
             "speedup_target": FAST_TARGET,
             "headline_rel_diff_vs_full": fast_diff,
             "max_abs_rel_diff": max(abs(v) for v in fast_diff.values()),
-            "tolerance": FAST_TOLERANCE,
+            "tolerance": FIDELITY_TOLERANCE,
         },
         "repeats": {"production": repeat, "reference": ref_repeat},
     }
@@ -155,7 +145,7 @@ def main() -> None:
     print(
         f"fast      : {f['s_per_pass']:.4f} s/pass, {f['speedup_vs_full']:.1f}x faster than full "
         f"(target ≥ {FAST_TARGET}x), largest headline difference "
-        f"{100 * f['max_abs_rel_diff']:.2f} % (tolerance {100 * FAST_TOLERANCE:.0f} %)"
+        f"{100 * f['max_abs_rel_diff']:.2f} % (tolerance {100 * FIDELITY_TOLERANCE:.0f} %)"
     )
     for k, v in f["headline_rel_diff_vs_full"].items():
         print(f"    {k:32s} {100 * v:+.2f} %")

@@ -30,29 +30,9 @@ import time
 
 from track_env.io.config_loader import load_config
 from track_env.physics import ScenarioConfig, TrackSystem
+from track_env.physics.indices import FIDELITY_TOLERANCE, HEADLINE_INDICES, within_fidelity
 from track_env.physics.layout import cosine_settlement, settlement_extent
-
-SCENARIOS = (
-    "flat",
-    "cosine_l10m_a10mm",
-    "cosine_l10m_a20mm",
-    "cosine_l20m_a10mm",
-    "cosine_l20m_a20mm",
-    "cosine_l40m_a10mm",
-    "cosine_l40m_a20mm",
-)
-HEADLINE = (
-    "wheel_rail_force_max_kN",
-    "wheel_rail_force_min_kN",
-    "wheel_unloading_rate",
-    "carbody_acceleration_max_ms2",
-    "fastener_force_max_kN",
-    "subgrade_stress_max_kPa",
-    "rail_deflection_max_mm",
-)
-"""The headline indices of ``scripts/benchmark_pass.py``."""
-TOLERANCE = 0.05
-"""Issue 10 item 0: fast within 5 % of full on every headline index."""
+from track_env.studies.paper_baseline.collect import SCENARIOS
 
 
 def _pass(cfg: ScenarioConfig, speed_kmh: float, repeat: int, wave_shift: float = 0.0) -> dict:
@@ -74,7 +54,7 @@ def _pass(cfg: ScenarioConfig, speed_kmh: float, repeat: int, wave_shift: float 
         result = system.run_pass(speed_kmh=speed_kmh, condition=cond)
         times.append(time.perf_counter() - t0)
     return {
-        "indices": {k: result.indices[k] for k in HEADLINE},
+        "indices": {k: result.indices[k] for k in HEADLINE_INDICES},
         "s_per_pass": min(times),
         "steps": result.n_steps,
         "length_m": system.layout.length,
@@ -121,7 +101,7 @@ def phase_scan(speed_kmh: float, n_phases: int) -> dict:
                 for k in range(n_phases)
             ]
         table = {}
-        for key in HEADLINE:
+        for key in HEADLINE_INDICES:
             full = [r[key] for r in runs["full"]]
             fast = [r[key] for r in runs["fast"]]
             ref = abs(full[0])
@@ -145,7 +125,7 @@ def _with_run_in(cfg: ScenarioConfig, run_in: float) -> ScenarioConfig:
 def study(speed_kmh: float, run_ins: list[float], repeat: int) -> dict:
     """Run the comparison; returns a JSON-ready dict."""
     TrackSystem(load_config("flat", numerics="fast")).run_pass(n_steps=10)  # compile
-    out: dict = {"speed_kmh": speed_kmh, "tolerance": TOLERANCE, "scenarios": {}}
+    out: dict = {"speed_kmh": speed_kmh, "tolerance": FIDELITY_TOLERANCE, "scenarios": {}}
     variants = ["fast"] + [f"fast_run_in_{r:g}m" for r in run_ins] + ["full_at_fast_wave_phase"]
     for name in SCENARIOS:
         full_cfg = load_config(name, numerics="full")
@@ -161,17 +141,18 @@ def study(speed_kmh: float, run_ins: list[float], repeat: int) -> dict:
         runs[variants[-1]] = _pass(full_cfg, speed_kmh, repeat, wave_shift=shift)
         ref = runs["full"]["indices"]
         for label in variants:
-            diff = {k: (runs[label]["indices"][k] - ref[k]) / abs(ref[k]) for k in HEADLINE}
+            diff = {k: (runs[label]["indices"][k] - ref[k]) / abs(ref[k]) for k in HEADLINE_INDICES}
             runs[label]["rel_diff_vs_full"] = diff
-            worst = max(HEADLINE, key=lambda k: abs(diff[k]))
+            worst = max(HEADLINE_INDICES, key=lambda k: abs(diff[k]))
             runs[label]["worst"] = {"index": worst, "rel_diff": diff[worst]}
             runs[label]["speedup_vs_full"] = runs["full"]["s_per_pass"] / runs[label]["s_per_pass"]
         out["scenarios"][name] = runs
+    # the test's criterion: relative, with absolute floors for indices that are ~0 on full
     out["all_within_tolerance"] = {
         label: all(
-            abs(v) <= TOLERANCE
+            within_fidelity(k, runs[label]["indices"][k], runs["full"]["indices"][k])
             for runs in out["scenarios"].values()
-            for v in runs[label]["rel_diff_vs_full"].values()
+            for k in HEADLINE_INDICES
         )
         for label in variants
     }
@@ -179,16 +160,16 @@ def study(speed_kmh: float, run_ins: list[float], repeat: int) -> dict:
 
 
 def _table(out: dict) -> None:
-    short = [k.split("_max")[0].split("_min")[0][:10] for k in HEADLINE]
+    short = [k.split("_max")[0].split("_min")[0][:10] for k in HEADLINE_INDICES]
     for name, runs in out["scenarios"].items():
         print(f"\n{name}  (full {runs['full']['s_per_pass']:.3f} s/pass)")
         print(f"  {'variant':22s} " + " ".join(f"{s:>10s}" for s in short) + "   s/pass")
         for label, run in runs.items():
             if label == "full":
                 continue
-            cells = " ".join(f"{100 * run['rel_diff_vs_full'][k]:+9.2f}%" for k in HEADLINE)
+            cells = " ".join(f"{100 * run['rel_diff_vs_full'][k]:+9.2f}%" for k in HEADLINE_INDICES)
             print(f"  {label:22s} {cells}   {run['s_per_pass']:.4f}")
-    print(f"\nall within {100 * TOLERANCE:.0f} %: {out['all_within_tolerance']}")
+    print(f"\nall within {100 * FIDELITY_TOLERANCE:.0f} %: {out['all_within_tolerance']}")
     if "phase_scan" in out:
         n = out["phase_scan"]["n_phases"]
         print(f"\nwave at {n} places within a bay: full range / fast−full max (relative)")

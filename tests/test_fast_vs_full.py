@@ -14,6 +14,10 @@ import pytest
 
 from track_env.io.config_loader import load_config
 from track_env.physics import TrackSystem
+from track_env.physics.indices import (
+    HEADLINE_INDICES,
+    within_fidelity,
+)
 from track_env.physics.layout import (
     REFERENCE_RUN_IN,
     REFERENCE_TRACK_LENGTH,
@@ -22,38 +26,7 @@ from track_env.physics.layout import (
     reference_centre_offset,
     settlement_extent,
 )
-
-SCENARIOS = (
-    "flat",
-    "cosine_l10m_a10mm",
-    "cosine_l10m_a20mm",
-    "cosine_l20m_a10mm",
-    "cosine_l20m_a20mm",
-    "cosine_l40m_a10mm",
-    "cosine_l40m_a20mm",
-)
-HEADLINE = (
-    "wheel_rail_force_max_kN",
-    "wheel_rail_force_min_kN",
-    "wheel_unloading_rate",
-    "carbody_acceleration_max_ms2",
-    "fastener_force_max_kN",
-    "subgrade_stress_max_kPa",
-    "rail_deflection_max_mm",
-)
-TOLERANCE = 0.05
-"""Issue 10 item 0: fast within 5 % of full on every headline index."""
-
-ABSOLUTE_FLOOR = {
-    "wheel_unloading_rate": 2e-3,
-    "carbody_acceleration_max_ms2": 1e-3,
-}
-"""Absolute tolerance of indices whose full value can be ~0 (flat track: unloading rate 0.0008,
-car-body acceleration 6e-5 m/s², both start-up residue of a smooth track, where 5 % of the value
-is below the numerics' noise). 2e-3 is 0.11 kN of a 55.9 kN wheel load and 5 % of the smallest
-non-zero scenario's rate (0.043, λ 40 m / A 10 mm); 1e-3 m/s² is 0.3 % of the smallest
-scenario's car-body acceleration (0.33 m/s²). Each floor only acts where 5 % of |full| is
-below it, i.e. on the flat track."""
+from track_env.studies.paper_baseline.collect import SCENARIOS
 
 
 def _wave_phase(name: str, numerics: str) -> float:
@@ -109,8 +82,7 @@ def test_fast_within_five_percent_of_full_on_paper_scenarios() -> None:
     for name in SCENARIOS:
         full = TrackSystem(load_config(name, numerics="full")).run_pass().indices
         fast = TrackSystem(load_config(name, numerics="fast")).run_pass().indices
-        for key in HEADLINE:
-            allowed = max(TOLERANCE * abs(full[key]), ABSOLUTE_FLOOR.get(key, 0.0))
-            if not abs(fast[key] - full[key]) <= allowed:
+        for key in HEADLINE_INDICES:
+            if not within_fidelity(key, fast[key], full[key]):
                 failures.append(f"{name} {key}: fast {fast[key]:.5g}, full {full[key]:.5g}")
     assert not failures, "; ".join(failures)

@@ -4,6 +4,40 @@ from __future__ import annotations
 
 import numpy as np
 
+HEADLINE_INDICES = (
+    "wheel_rail_force_max_kN",
+    "wheel_rail_force_min_kN",
+    "wheel_unloading_rate",
+    "carbody_acceleration_max_ms2",
+    "fastener_force_max_kN",
+    "subgrade_stress_max_kPa",
+    "rail_deflection_max_mm",
+)
+"""The pass indices fidelity comparisons are judged on (fast vs full, kernel vs reference)."""
+
+FIDELITY_TOLERANCE = 0.05
+"""Largest relative difference of a headline index between the fast and full presets."""
+
+FIDELITY_FLOORS = {
+    "wheel_unloading_rate": 2e-3,
+    "carbody_acceleration_max_ms2": 1e-3,
+}
+"""Absolute tolerance of indices whose full value can be ~0 (flat track: unloading rate 0.0008,
+car-body acceleration 6e-5 m/s², both start-up residue of a smooth track, where 5 % of the value
+is below the numerics' noise). 2e-3 is 0.11 kN of a 55.9 kN wheel load and 5 % of the smallest
+non-zero scenario's rate (0.043, λ 40 m / A 10 mm); 1e-3 m/s² is 0.3 % of the smallest
+scenario's car-body acceleration (0.33 m/s²). Each floor only acts where 5 % of |full| is
+below it, i.e. on the flat track."""
+
+
+def within_fidelity(key: str, value: float, reference: float) -> bool:
+    """Whether ``value`` is within the fidelity tolerance of ``reference`` for index ``key``.
+
+    |value − reference| ≤ max(``FIDELITY_TOLERANCE`` · |reference|, the key's floor).
+    """
+    allowed = max(FIDELITY_TOLERANCE * abs(reference), FIDELITY_FLOORS.get(key, 0.0))
+    return abs(value - reference) <= allowed
+
 
 def chord_offsets(x: np.ndarray, z: np.ndarray, chord: float) -> np.ndarray:
     """Mid-chord offsets (versines) of a profile z(x) on a chord of length ``chord`` [m].
