@@ -8,7 +8,9 @@ episode ``k // chain_length``. Episode e draws everything from
 
 An episode: the preset (``full`` with probability ``full_share``, else ``fast``), then
 ``env.reset`` with a drawn seed (the env's random initial settlement, weak zone, traffic and
-hidden settlement events), whose first pass is step 0; then ``chain_length − 1`` operations,
+hidden settlement events; with probability ``wide_share`` the initial wave's amplitude and
+wavelength come from wider ranges, so flat track and the paper's 40 m waves are covered),
+whose first pass is step 0; then ``chain_length − 1`` operations,
 each followed by a pass on the new state:
 
 * ``advance``: do-nothing traffic for a log-uniform number of years in
@@ -104,6 +106,23 @@ class SamplingParams(Validated):
     speed_kmh_max: float = param(
         "km/h", "highest speed; (0, 500]", default=350.0, lo=0, lo_open=True, hi=500
     )
+    wide_share: float = param(
+        "",
+        "share of episodes whose initial wave is drawn from the wide ranges below instead of "
+        "the env's own (covers the paper scenarios: flat, λ 40 m); [0, 1]",
+        default=0.5,
+        lo=0,
+        hi=1,
+    )
+    wide_amplitude_mm_max: float = param(
+        "mm", "wide draw: amplitude uniform in [0, this]; [0, 50]", default=22.0, lo=0, hi=50
+    )
+    wide_wavelength_min: float = param(
+        "m", "wide draw: shortest wavelength; [1, 100]", default=8.0, lo=1, hi=100
+    )
+    wide_wavelength_max: float = param(
+        "m", "wide draw: longest wavelength; [1, 100]", default=45.0, lo=1, hi=100
+    )
     weight_advance: float = param("", "weight of advance; ≥ 0", default=0.45, lo=0)
     weight_event: float = param("", "weight of event; ≥ 0", default=0.15, lo=0)
     weight_random_work: float = param("", "weight of random_work; ≥ 0", default=0.2, lo=0)
@@ -114,6 +133,10 @@ class SamplingParams(Validated):
             raise ConfigError("chain_length", self.chain_length, "an integer in [1, 100]")
         if self.advance_years_max < self.advance_years_min:
             raise ConfigError("advance_years_max", self.advance_years_max, "≥ advance_years_min")
+        if self.wide_wavelength_max < self.wide_wavelength_min:
+            raise ConfigError(
+                "wide_wavelength_max", self.wide_wavelength_max, "≥ wide_wavelength_min"
+            )
         if self.speed_kmh_max < self.speed_kmh_min:
             raise ConfigError("speed_kmh_max", self.speed_kmh_max, "≥ speed_kmh_min")
         if self.op_weights.sum() <= 0:
@@ -177,7 +200,13 @@ class EpisodeSampler:
         rng = np.random.default_rng([seed, episode])
         preset = "full" if rng.random() < p.full_share else "fast"
         env = self.env(preset)
-        env.reset(seed=int(rng.integers(0, 2**31 - 1)))
+        reset_seed = int(rng.integers(0, 2**31 - 1))
+        # always drawn, so the share does not shift the stream of later draws
+        wide = rng.random() < p.wide_share
+        amplitude = rng.uniform(0.0, p.wide_amplitude_mm_max)
+        wavelength = rng.uniform(p.wide_wavelength_min, p.wide_wavelength_max)
+        options = {"amplitude_mm": amplitude, "wavelength": wavelength} if wide else None
+        env.reset(seed=reset_seed, options=options)
         if env.draws.get("irregularity_seed") is not None:
             # the rail irregularity is no input of the surrogate: the pass would not be a
             # function of the recorded inputs
