@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from track_env.physics import TrackSystem
+from track_env.physics import ConfigError, TrackSystem
 from track_env.physics.longterm import driving_pressure
 from track_env.surrogate.dataset import DataSpec, generate, load_shards, read_manifest, shard_path
 from track_env.surrogate.sampling import (
@@ -47,6 +47,8 @@ def test_sample_reproducible_from_its_index(data) -> None:
         np.testing.assert_array_equal(one.spring, stored["spring"][row])
         np.testing.assert_array_equal(one.fastener, stored["fastener"][row])
         np.testing.assert_array_equal(one.stress, stored["stress"][row])
+        np.testing.assert_array_equal(one.spring_target, stored["spring_target"][row])
+        np.testing.assert_array_equal(one.fastener_target, stored["fastener_target"][row])
     # another seed gives another state
     other = fresh.sample(SPEC.seed + 1, 17)
     assert not np.array_equal(other.spring[0], stored["spring"][17])
@@ -181,3 +183,32 @@ def test_more_samples_extend_a_folder_to_what_a_fresh_run_gives(data, tmp_path) 
     assert manifest["samples"] == SPEC.samples
     for k in range(SPEC.shards):
         assert shard_path(target, k).read_bytes() == shard_path(folder, k).read_bytes()
+
+
+def test_wide_draws_fit_the_zone_even_at_the_longest_wavelength() -> None:
+    params = SamplingParams(
+        chain_length=1,
+        full_share=0.0,
+        wide_share=1.0,
+        wide_wavelength_min=40.0,
+        wide_wavelength_max=40.0,
+    )
+    sampler = EpisodeSampler(params)
+    for e in range(3):
+        (one,) = sampler.episode(0, e)
+        assert one.spring.shape[0] == len(INPUT_SPRING)
+    assert sampler.env("fast").draws["wavelength"] == 40.0
+
+
+def test_config_error_survives_pickling_across_a_process_pool() -> None:
+    import pickle  # noqa: PLC0415
+
+    err = ConfigError("draws.wavelength", 45.0, "[1, 40] m", file="v1.yaml")
+    back = pickle.loads(pickle.dumps(err))
+    assert isinstance(back, ConfigError) and str(back) == str(err)
+    assert (back.key, back.value, back.allowed, back.file) == (
+        err.key,
+        err.value,
+        err.allowed,
+        err.file,
+    )

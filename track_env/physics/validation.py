@@ -55,6 +55,10 @@ class ConfigError(ValueError):
         where = f"{file}: " if file else ""
         super().__init__(f"{where}{key} = {value!r} is invalid; allowed: {allowed}")
 
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        """Pickle by the constructor's arguments, so the error crosses process pools intact."""
+        return (type(self), (self.key, self.value, self.allowed, self.file))
+
     def within(self, prefix: str | None = None, file: str | None = None) -> ConfigError:
         """Return the same error with a key-path prefix and/or a file name added."""
         key = f"{prefix}.{self.key}" if prefix else self.key

@@ -11,7 +11,9 @@ preset, because each preset has its own fixed grid (the v1 env sizes its model s
 evaluation window is the monitored zone, so every episode of a preset has the same springs and
 fasteners): ``{preset}.spring`` ``(n, len(INPUT_SPRING), n_springs)`` [m; force N],
 ``{preset}.fastener`` ``(n, len(INPUT_FASTENER), n_fasteners)`` [m], ``{preset}.stress``
-``(n, n_springs)`` [Pa], ``{preset}.indices`` ``(n, len(index_keys))`` (units in the keys),
+``(n, n_springs)`` [Pa], ``{preset}.spring_target`` ``(n, len(TARGET_SPRING), n_springs)`` and
+``{preset}.fastener_target`` ``(n, len(TARGET_FASTENER), n_fasteners)`` (the pass's dynamic
+envelopes, units in the names), ``{preset}.indices`` ``(n, len(index_keys))`` (units in the keys),
 ``{preset}.index`` / ``.op`` / ``.years`` / ``.speed_kmh`` ``(n,)``. Split held-out data by
 episode (``index // chain_length``): the samples of one episode are correlated.
 
@@ -47,6 +49,8 @@ from track_env.surrogate.sampling import (
     INPUT_SPRING,
     OPERATIONS,
     PRESETS,
+    TARGET_FASTENER,
+    TARGET_SPRING,
     EpisodeSampler,
     Sample,
     SamplingParams,
@@ -61,7 +65,7 @@ __all__ = [
     "shard_path",
 ]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 MANIFEST = "manifest.json"
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -171,6 +175,8 @@ def shard_arrays(samples: list[Sample], episodes: range, index_keys: list[str]) 
         out[f"{p}.spring"] = np.stack([s.spring for s in mine])
         out[f"{p}.fastener"] = np.stack([s.fastener for s in mine])
         out[f"{p}.stress"] = np.stack([s.stress for s in mine])
+        out[f"{p}.spring_target"] = np.stack([s.spring_target for s in mine])
+        out[f"{p}.fastener_target"] = np.stack([s.fastener_target for s in mine])
         out[f"{p}.indices"] = np.array([[s.indices[k] for k in index_keys] for s in mine])
     return out
 
@@ -236,6 +242,8 @@ def _open_manifest(spec: DataSpec, folder: Path, sampler: EpisodeSampler) -> dic
             "chain_length": spec.sampling.chain_length,
             "inputs_per_spring": list(INPUT_SPRING),
             "inputs_per_fastener": list(INPUT_FASTENER),
+            "targets_per_spring": list(TARGET_SPRING),
+            "targets_per_fastener": list(TARGET_FASTENER),
             "operations": list(OPERATIONS),
             "stress_target": "LongTermSimulation.driving_stress(pass) per spring [Pa]",
             "grids": _grids(sampler),
@@ -322,6 +330,7 @@ def load_shards(folder: str | Path, preset: str = "fast") -> dict[str, np.ndarra
 
     Returns:
         ``index``, ``op``, ``years``, ``speed_kmh``, ``spring``, ``fastener``, ``stress``,
+        ``spring_target``, ``fastener_target``,
         ``indices`` (columns: the manifest's ``index_keys``), ``episode``.
     """
     if preset not in PRESETS:

@@ -58,6 +58,8 @@ from track_env.physics.validation import ConfigError, Validated, param
 __all__ = [
     "INPUT_SPRING",
     "INPUT_FASTENER",
+    "TARGET_SPRING",
+    "TARGET_FASTENER",
     "OPERATIONS",
     "PRESETS",
     "Sample",
@@ -80,6 +82,16 @@ INPUT_SPRING = (
 """Input profiles per subgrade spring: [m] except the force [N]."""
 INPUT_FASTENER = ("shims", "static_rail")
 """Input profiles per fastener [m]."""
+
+TARGET_SPRING = (
+    "subgrade_pressure_max_Pa",
+    "subgrade_pressure_min_Pa",
+    "subgrade_compression_min_m",
+    "slab_displacement_max_m",
+)
+"""Target envelopes per subgrade spring (``PassResult.envelopes`` keys, units in the key)."""
+TARGET_FASTENER = ("fastener_force_max_N", "rail_displacement_max_m")
+"""Target envelopes per fastener (``PassResult.envelopes`` keys, units in the key)."""
 
 ADVANCE_SUBSTEPS = 200
 """Most settlement updates one ``advance`` makes on one frozen driving pass."""
@@ -121,7 +133,11 @@ class SamplingParams(Validated):
         "m", "wide draw: shortest wavelength; [1, 100]", default=8.0, lo=1, hi=100
     )
     wide_wavelength_max: float = param(
-        "m", "wide draw: longest wavelength; [1, 100]", default=45.0, lo=1, hi=100
+        "m",
+        "wide draw: longest wavelength (the wave must fit the monitored zone); [1, 100]",
+        default=40.0,
+        lo=1,
+        hi=100,
     )
     weight_advance: float = param("", "weight of advance; ≥ 0", default=0.45, lo=0)
     weight_event: float = param("", "weight of event; ≥ 0", default=0.15, lo=0)
@@ -163,6 +179,8 @@ class Sample:
         spring: ``(len(INPUT_SPRING), n_springs)`` input profiles.
         fastener: ``(len(INPUT_FASTENER), n_fasteners)`` input profiles.
         stress: driving stress per spring [Pa] (``LongTermSimulation.driving_stress``).
+        spring_target: ``(len(TARGET_SPRING), n_springs)`` dynamic envelopes of the pass.
+        fastener_target: ``(len(TARGET_FASTENER), n_fasteners)`` dynamic envelopes.
         indices: ``PassResult.indices`` of the pass.
     """
 
@@ -174,6 +192,8 @@ class Sample:
     spring: np.ndarray
     fastener: np.ndarray
     stress: np.ndarray
+    spring_target: np.ndarray
+    fastener_target: np.ndarray
     indices: dict[str, float]
 
 
@@ -205,7 +225,12 @@ class EpisodeSampler:
         wide = rng.random() < p.wide_share
         amplitude = rng.uniform(0.0, p.wide_amplitude_mm_max)
         wavelength = rng.uniform(p.wide_wavelength_min, p.wide_wavelength_max)
-        options = {"amplitude_mm": amplitude, "wavelength": wavelength} if wide else None
+        # the wave must lie inside the monitored zone: a long one is kept near its centre
+        room = 0.5 * (env.env_config.zone_length - wavelength) - 0.5
+        offset = rng.uniform(-1.0, 1.0) * max(0.0, min(5.0, room))
+        options = None
+        if wide:
+            options = {"amplitude_mm": amplitude, "wavelength": wavelength, "centre_offset": offset}
         env.reset(seed=reset_seed, options=options)
         if env.draws.get("irregularity_seed") is not None:
             # the rail irregularity is no input of the surrogate: the pass would not be a
@@ -350,6 +375,8 @@ class EpisodeSampler:
             spring=spring,
             fastener=fastener,
             stress=sim.driving_stress(result),
+            spring_target=np.stack([result.envelopes[k] for k in TARGET_SPRING]),
+            fastener_target=np.stack([result.envelopes[k] for k in TARGET_FASTENER]),
             indices=dict(result.indices),
         )
 
