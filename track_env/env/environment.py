@@ -190,7 +190,7 @@ class TrackMaintenanceEnv(gym.Env):
         self.segments = Segments.over_window(sim, self.env_config.n_segments)
         self.design = design_rail_level(sim)
         state = sim.initial_state()
-        self.last_pass = sim.system.run_pass(condition=sim.condition(state))
+        self.last_pass = sim.run_pass(state)
         self.profile = TrackProfile.from_pass(self.last_pass)
         self.steps = 0
         self.sim, self.state = sim, state
@@ -273,16 +273,14 @@ class TrackMaintenanceEnv(gym.Env):
         )
         done = dataclasses.replace(done, invalid_choices=invalid)
         # the pass on the maintained track drives the update; without work it is the last one
-        driving = (
-            sim.system.run_pass(condition=sim.condition(state)) if done.any else self.last_pass
-        )
+        driving = sim.run_pass(state) if done.any else self.last_pass
         remaining = sim.horizon_passes(env.horizon_years) - state.passes
         update = sim.advance(state, driving, max_passes=remaining)
         reward, reward_info = self.cost_model(done, update.delta_passes, driving.indices)
         terminated = self.cost_model.unsafe(driving.indices)
         # the next pass solves the new static state once; the observation reads it from there
         self.state = update.state
-        self.last_pass = sim.system.run_pass(condition=sim.condition(self.state))
+        self.last_pass = sim.run_pass(self.state)
         self.profile = TrackProfile.from_pass(self.last_pass)
         self.steps += 1
         years = sim.years(self.state.passes)

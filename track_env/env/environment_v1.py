@@ -223,7 +223,7 @@ class TrackMaintenanceEnvV1(gym.Env):
         self.segments = Segments.over_window(sim, cfg.n_segments)
         self.design = design_rail_level(sim)
         state = sim.initial_state()
-        self.last_pass = sim.system.run_pass(condition=sim.condition(state))
+        self.last_pass = sim.run_pass(state)
         self.profile = TrackProfile.from_pass(self.last_pass)
         n = cfg.n_segments
         self._inspection = np.zeros((n, 2))
@@ -373,7 +373,7 @@ class TrackMaintenanceEnvV1(gym.Env):
             )
             unsafe = self.cost_model.unsafe(driving.indices)
             self.state = new
-            driving = sim.system.run_pass(condition=sim.condition(new))
+            driving = sim.run_pass(new)
             done = self.env_config.decision_interval_years is None
             if unsafe or done or new.passes >= end * _END or new.iteration >= max_it:
                 break
@@ -394,7 +394,7 @@ class TrackMaintenanceEnvV1(gym.Env):
             self.state, done = self._maintain(choices)
             self._mark_worked(before, self.state)
             if done.any:  # the pass on the maintained track drives the first iteration
-                driving = self.sim.system.run_pass(condition=self.sim.condition(self.state))
+                driving = self.sim.run_pass(self.state)
             self._inspect(TrackProfile.from_pass(driving))  # the crews find the state they leave
         elif campaign == CAMPAIGN_INSPECT:
             self._inspect(self.profile)

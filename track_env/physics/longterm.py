@@ -36,6 +36,7 @@ import numpy as np
 
 from track_env.physics.indices import unsupported_length
 from track_env.physics.params import ScenarioConfig, SettlementSpec
+from track_env.physics.passes import PassModel, make_pass_model
 from track_env.physics.settlement import SubgradeColumns, cycles_for_increment
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 from track_env.physics.validation import ConfigError
@@ -197,6 +198,8 @@ class LongTermSimulation:
         self.config = config
         self.params = config.longterm
         self.system = TrackSystem(config, irregularity=irregularity)
+        # the kernel, or the plug-in ``numerics.pass_model`` names (the learned surrogate)
+        self.pass_model: PassModel = make_pass_model(self.system)
         lay = self.system.layout
         width = self.params.settlement.load_width or config.track.concrete.support_width
         self.column = SubgradeColumns.from_params(
@@ -259,7 +262,8 @@ class LongTermSimulation:
             irregularity=dataclasses.replace(cfg.irregularity, enabled=False),
         )
         system = TrackSystem(flat)
-        result = system.run_pass()
+        # the same pass model as the run's, so a flat track drives no differential settlement
+        result = make_pass_model(system).run_pass(condition=system.condition)
         w0, w1 = system.layout.window
         inside = (system.layout.spring_x >= w0) & (system.layout.spring_x <= w1)
         stress = driving_pressure(result, self.params.settlement.stress_measure, self.spring_area)
@@ -362,7 +366,7 @@ class LongTermSimulation:
         """
         result = pass_result
         if result is None:
-            result = self.system.run_pass(condition=self.condition(state))
+            result = self.run_pass(state)
         update = self.advance(state, result, max_passes)
         new = update.state
         static = self.system.static_state(self.condition(new))
@@ -400,6 +404,10 @@ class LongTermSimulation:
             record, state = self.step(state, max_passes=end - state.passes)
             yield record, state
 
+    def run_pass(self, state: LongTermState) -> PassResult:
+        """The vehicle pass on ``state`` from the run's pass model (``numerics.pass_model``)."""
+        return self.pass_model.run_pass(condition=self.condition(state))
+
     def final_pass(self, state: LongTermState) -> PassResult:
         """A pass on the state reached (the indices at the end of the horizon)."""
-        return self.system.run_pass(condition=self.condition(state))
+        return self.run_pass(state)

@@ -313,3 +313,23 @@ class NumericsParams(Validated):
     record_every: int = param(
         "steps", "history decimation [A]", lo=1, hi=1000, default=10, plausible=(1, 1000)
     )
+    pass_model: str = param(
+        "",
+        "where long-term runs get their passes: 'physics' (the coupled model) or a plug-in "
+        "of the entry-point group track_env.pass_models, e.g. 'surrogate' (physics/passes.py)",
+        default="physics",
+    )
+    audit_every: int = param(
+        "passes",
+        "a plug-in pass model also runs the physics every k-th pass and records its error "
+        "(0: never) [A]",
+        lo=0,
+        hi=1_000_000,
+        default=0,
+    )
+
+    def _check(self) -> None:
+        if not isinstance(self.pass_model, str) or not self.pass_model.strip():
+            raise ConfigError("pass_model", self.pass_model, "a pass model name, e.g. 'physics'")
+        if isinstance(self.audit_every, bool) or not isinstance(self.audit_every, int):
+            raise ConfigError("audit_every", self.audit_every, "an integer in [0, 1000000]")
