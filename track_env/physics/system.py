@@ -39,6 +39,27 @@ IRREGULARITY_DX = 0.05
 
 
 @dataclass(frozen=True, eq=False)
+class DynamicEnvelopes:
+    """What a pass adds to the static state: per-support extremes and vehicle extremes (SI).
+
+    Per fastener: ``fastener_force_max`` [N], ``rail_max`` [m]; per subgrade spring:
+    ``spring_force_max``/``spring_force_min`` [N] (compression positive), ``compression_min``
+    [m] (< 0: the slab lifted off the spring), ``slab_max`` [m]; scalars over the pass: the
+    largest and smallest wheel–rail force [N] and the largest |car-body acceleration| [m/s²].
+    """
+
+    fastener_force_max: np.ndarray
+    spring_force_max: np.ndarray
+    spring_force_min: np.ndarray
+    compression_min: np.ndarray
+    rail_max: np.ndarray
+    slab_max: np.ndarray
+    wheel_force_max: float
+    wheel_force_min: float
+    carbody_acceleration_max: float
+
+
+@dataclass(frozen=True, eq=False)
 class PassResult:
     """Outcome of one vehicle pass (SI arrays; indices carry their units in the key)."""
 
@@ -296,20 +317,7 @@ class TrackSystem:
 
     # ------------------------------------------------------------------------------------
     def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond):
-        m, lay = self.model, self.layout
         hist = rec.history[:n_rec]
-        wheel_ext, acc_max = rec.wheel_extremes, float(rec.carbody_acc_max[0])
-        env = {
-            "fastener_max": rec.fastener_max,
-            "spring_max": rec.spring_max,
-            "spring_min": rec.spring_min,
-            "compression_min": rec.compression_min,
-            "rail_max": rec.rail_max,
-            "slab_max": rec.slab_max,
-        }
-        window = lay.window
-        area = m.spring_area
-        xf, xs = lay.fastener_x, lay.spring_x
         history = {
             "time_s": hist[:, kernel.H_TIME],
             "x_front_m": hist[:, kernel.H_XFRONT],
@@ -319,6 +327,39 @@ class TrackSystem:
             "rail_displacement_m": hist[:, kernel.H_RAIL : kernel.H_RAIL + 4],
             "slab_displacement_m": hist[:, kernel.H_SLAB : kernel.H_SLAB + 4],
         }
+        dynamic = DynamicEnvelopes(
+            fastener_force_max=rec.fastener_max,
+            spring_force_max=rec.spring_max,
+            spring_force_min=rec.spring_min,
+            compression_min=rec.compression_min,
+            rail_max=rec.rail_max,
+            slab_max=rec.slab_max,
+            wheel_force_max=float(np.max(rec.wheel_extremes[0])),
+            wheel_force_min=float(np.min(rec.wheel_extremes[1])),
+            carbody_acceleration_max=float(rec.carbody_acc_max[0]),
+        )
+        return self.assemble_result(speed_kmh, dt, n_steps, history, dynamic, static, cond)
+
+    def assemble_result(
+        self,
+        speed_kmh: float,
+        time_step: float,
+        n_steps: int,
+        history: dict[str, np.ndarray],
+        dynamic: DynamicEnvelopes,
+        static: StaticState,
+        cond: TrackCondition,
+    ) -> PassResult:
+        """A :class:`PassResult` from a pass's dynamic envelopes and the track's static state.
+
+        The one place the envelopes and indices are defined: the kernel's pass and any other
+        pass model (the learned surrogate) report the same quantities the same way.
+        """
+        m, lay = self.model, self.layout
+        window = lay.window
+        area = m.spring_area
+        xf, xs = lay.fastener_x, lay.spring_x
+        d = dynamic
         envelopes = {
             "fastener_x_m": xf,
             "spring_x_m": xs,
@@ -327,29 +368,27 @@ class TrackSystem:
             "static_rail_m": static.rail_displacement,
             "static_slab_m": static.slab_displacement,
             "static_gap_m": static.gap,
-            "fastener_force_max_N": env["fastener_max"],
-            "subgrade_pressure_max_Pa": env["spring_max"] / area,
-            "subgrade_pressure_min_Pa": env["spring_min"] / area,
-            "subgrade_compression_min_m": env["compression_min"],
-            "rail_displacement_max_m": env["rail_max"],
-            "slab_displacement_max_m": env["slab_max"],
+            "fastener_force_max_N": d.fastener_force_max,
+            "subgrade_pressure_max_Pa": d.spring_force_max / area,
+            "subgrade_pressure_min_Pa": d.spring_force_min / area,
+            "subgrade_compression_min_m": d.compression_min,
+            "rail_displacement_max_m": d.rail_max,
+            "slab_displacement_max_m": d.slab_max,
         }
         p0 = m.static_wheel_load
-        p_max = float(np.max(wheel_ext[0]))
-        p_min = float(np.min(wheel_ext[1]))
         in_s = (xs >= window[0]) & (xs <= window[1])
-        lost_dyn = env["compression_min"] < -GAP_TOLERANCE
+        lost_dyn = d.compression_min < -GAP_TOLERANCE
         indices = {
             "static_wheel_load_kN": p0 / 1e3,
-            "wheel_rail_force_max_kN": p_max / 1e3,
-            "wheel_rail_force_min_kN": p_min / 1e3,
-            "wheel_unloading_rate": (p0 - p_min) / p0,
-            "carbody_acceleration_max_ms2": float(acc_max),
-            "fastener_force_max_kN": max_in(xf, env["fastener_max"], window) / 1e3,
-            "subgrade_stress_max_kPa": max_in(xs, env["spring_max"], window) / area / 1e3,
-            "rail_deflection_max_mm": max_in(xf, env["rail_max"] - static.rail_displacement, window)
+            "wheel_rail_force_max_kN": d.wheel_force_max / 1e3,
+            "wheel_rail_force_min_kN": d.wheel_force_min / 1e3,
+            "wheel_unloading_rate": (p0 - d.wheel_force_min) / p0,
+            "carbody_acceleration_max_ms2": float(d.carbody_acceleration_max),
+            "fastener_force_max_kN": max_in(xf, d.fastener_force_max, window) / 1e3,
+            "subgrade_stress_max_kPa": max_in(xs, d.spring_force_max, window) / area / 1e3,
+            "rail_deflection_max_mm": max_in(xf, d.rail_max - static.rail_displacement, window)
             * 1e3,
-            "slab_deflection_max_mm": max_in(xs, env["slab_max"] - static.slab_displacement, window)
+            "slab_deflection_max_mm": max_in(xs, d.slab_max - static.slab_displacement, window)
             * 1e3,
             "unsupported_length_m": unsupported_length(static.gap, lay.spring_spacing),
             "unsupported_length_dynamic_m": float(
@@ -367,7 +406,7 @@ class TrackSystem:
         }
         return PassResult(
             speed_kmh=speed_kmh,
-            time_step=dt,
+            time_step=time_step,
             n_steps=n_steps,
             window=window,
             history=history,
