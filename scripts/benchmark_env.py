@@ -3,7 +3,8 @@
 Times do-nothing and random-action steps of ``TrackMaintenanceFast-v0`` and
 ``TrackMaintenance-v0`` and of the v1 ids ``TrackMaintenanceFast-v1`` and
 ``TrackMaintenance-v1`` (one process; a v1 step is one half-year epoch of several settlement
-iterations), and the fast variants' throughput under ``SubprocVecEnv`` with 1 and 2 workers.
+iterations), and the fast variants' throughput under ``SubprocVecEnv`` with 1 and 2 workers,
+and of ``BatchedVecEnvV1`` against ``DummyVecEnv`` (v1 fast, 2 envs in one process).
 Medians over steps; compilation happens before timing.
 Also counts the static solves of a do-nothing step: of the track alone, and with the vehicle
 standing on it (the start of a pass).
@@ -91,6 +92,37 @@ def vec_throughput(workers: int, steps: int, env_id: str = "TrackMaintenanceFast
         vec.close()
 
 
+def batched_throughput(n_envs: int, steps: int, random_actions: bool) -> dict[str, float]:
+    """Steps per second of ``BatchedVecEnvV1`` and ``DummyVecEnv`` over the same v1 fast envs.
+
+    Physics has no batch group, so both run the same passes one by one: equal figures say the
+    lock-step generator loop costs nothing; a batched pass model (the surrogate) is where the
+    batched env gains. Same seeds and actions for both, auto-resets included.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: PLC0415
+
+    from track_env.env.batched import BatchedVecEnvV1  # noqa: PLC0415
+    from track_env.env.environment_v1 import TrackMaintenanceEnvV1  # noqa: PLC0415
+
+    out = {}
+    for name, cls in (("dummy", DummyVecEnv), ("batched", BatchedVecEnvV1)):
+        vec = cls([lambda: TrackMaintenanceEnvV1(observation_mode="flat") for _ in range(n_envs)])
+        vec.seed(0)
+        vec.reset()
+        rng = np.random.default_rng(0)
+        nvec = vec.action_space.nvec
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            action = np.zeros((n_envs, *nvec.shape), dtype=np.int64)
+            if random_actions:
+                action = rng.integers(0, nvec, size=(n_envs, *nvec.shape))
+            vec.step(action)
+        out[f"{name}_steps_per_s"] = steps * n_envs / (time.perf_counter() - t0)
+        vec.close()
+    out["batched_over_dummy"] = out["batched_steps_per_s"] / out["dummy_steps_per_s"]
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=40)
@@ -116,6 +148,9 @@ def main() -> None:
         "v1_fast_steps_per_s_2_workers": vec_throughput(
             2, args.v1_steps, "TrackMaintenanceFast-v1"
         ),
+        # one process, N = 2; physics: no batch group, so about equal (see the function)
+        "v1_fast_batched_do_nothing_2_envs": batched_throughput(2, args.v1_steps, False),
+        "v1_fast_batched_random_2_envs": batched_throughput(2, args.v1_steps, True),
         "target_fast_s_per_step": TARGET_FAST_S,
     }
     out["fast_meets_target"] = out["fast_random"]["median_s"] <= TARGET_FAST_S

@@ -14,7 +14,11 @@ ENTRY_POINT_V1 = "track_env.env.environment_v1:TrackMaintenanceEnvV1"
 ENV_IDS: dict[str, str] = {"TrackMaintenance-v0": "full", "TrackMaintenanceFast-v0": "fast"}
 """Registered v0 id → numerics preset it builds."""
 
-ENV_IDS_V1: dict[str, str] = {"TrackMaintenance-v1": "full", "TrackMaintenanceFast-v1": "fast"}
+ENV_IDS_V1: dict[str, str] = {
+    "TrackMaintenance-v1": "full",
+    "TrackMaintenanceFast-v1": "fast",
+    "TrackMaintenanceSurrogate-v1": "surrogate",
+}
 """Registered v1 id → numerics preset it builds (``configs/env/v1.yaml``)."""
 
 

@@ -10,6 +10,7 @@ layout from :mod:`~track_env.env.observation_v1`, the physics from
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Generator
 from typing import Any
 
 import gymnasium as gym
@@ -49,6 +50,7 @@ from track_env.env.observation_v1 import (
     parse_action,
     segment_reduce,
 )
+from track_env.env.pass_requests import PassRequest, StepGen, drive
 from track_env.env.scenario import base_config
 from track_env.env.scenario_v1 import draw_episode, scenario_config_v1
 from track_env.env.segments import Segments, TrackProfile
@@ -57,7 +59,7 @@ from track_env.physics.longterm import LongTermSimulation, LongTermState
 from track_env.physics.params import ScenarioConfig
 from track_env.physics.system import PassResult
 
-__all__ = ["TrackMaintenanceEnvV1"]
+__all__ = ["PassRequest", "StepGen", "TrackMaintenanceEnvV1", "drive"]  # re-exported
 
 _END = 1 - 1e-12  # relative tolerance on "the epoch / horizon is reached" (float passes)
 
@@ -159,6 +161,12 @@ class TrackMaintenanceEnvV1(gym.Env):
     | observation_mode | "dict" | "dict" or "flat" |
     | render_mode | None | not supported yet (None only) |
 
+    ## Batched passes
+    ``reset_gen`` and ``step_gen`` are ``reset`` and ``step`` as generators that yield each
+    vehicle pass they need as a request ``(pass_model, condition)`` and receive its result,
+    so :class:`~track_env.env.batched.BatchedVecEnvV1` can run the passes of many envs in one
+    batched call (a learned pass model). ``reset`` / ``step`` drive them one pass at a time.
+
     ## Version History
     * v1: campaign decision, inspection, grout lifting, hidden traffic, settlement events,
       recording-car observation, calendar decision epochs, horizon as termination (issue 9).
@@ -207,6 +215,17 @@ class TrackMaintenanceEnvV1(gym.Env):
             ConfigError: a bad option key or value (v0's options and
                 :data:`~track_env.env.scenario_v1.TRAFFIC_OPTIONS`); the env then holds no episode.
         """
+        return drive(self.reset_gen(seed=seed, options=options))
+
+    def reset_gen(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> StepGen:
+        """:meth:`reset` as a generator of its pass request (see :meth:`step_gen`).
+
+        It yields once (the first pass of the episode); the first reset of an env also runs
+        the flat-track reference pass inside :class:`LongTermSimulation`, directly (once per
+        env, cached). The env holds an episode only once the generator has returned.
+        """
         super().reset(seed=seed)
         self.sim, self.state = None, None  # no half-built episode survives a failed reset
         cfg = self.env_config
@@ -223,7 +242,7 @@ class TrackMaintenanceEnvV1(gym.Env):
         self.segments = Segments.over_window(sim, cfg.n_segments)
         self.design = design_rail_level(sim)
         state = sim.initial_state()
-        self.last_pass = sim.run_pass(state)
+        self.last_pass = yield sim.pass_model, sim.condition(state)
         self.profile = TrackProfile.from_pass(self.last_pass)
         n = cfg.n_segments
         self._inspection = np.zeros((n, 2))
@@ -344,13 +363,18 @@ class TrackMaintenanceEnvV1(gym.Env):
         end = cfg.horizon_years if dt is None else min((self.steps + 1) * dt, cfg.horizon_years)
         return sim.horizon_passes(end)
 
-    def _iterate(self, driving: PassResult) -> tuple[list[dict[str, Any]], bool]:
+    def _request(self, state: LongTermState) -> PassRequest:
+        """The pass request on ``state``: exactly what ``sim.run_pass(state)`` would run."""
+        return self.sim.pass_model, self.sim.condition(state)
+
+    def _iterate(self, driving: PassResult) -> Generator[PassRequest, PassResult, Any]:
         """Settlement iterations up to the epoch end (one in ``null`` mode); updates the state.
 
         Each iteration: the pass on the current state drives the law over ΔN (capped at the
         epoch), the events' settlement at the new time enters ``external_settlement``, and
         the pass on the new state drives the next iteration (the last one gives the
-        observation). Stops early on an unsafe pass.
+        observation). Stops early on an unsafe pass. A generator (``yield from`` it): yields
+        one pass request per iteration, returns ``(records, unsafe)``.
         """
         sim, end = self.sim, self._epoch_end_passes()
         max_it = sim.params.loop.max_iterations
@@ -373,7 +397,7 @@ class TrackMaintenanceEnvV1(gym.Env):
             )
             unsafe = self.cost_model.unsafe(driving.indices)
             self.state = new
-            driving = sim.run_pass(new)
+            driving = yield self._request(new)
             done = self.env_config.decision_interval_years is None
             if unsafe or done or new.passes >= end * _END or new.iteration >= max_it:
                 break
@@ -383,6 +407,19 @@ class TrackMaintenanceEnvV1(gym.Env):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Campaign (inspection or possession), then the settlement iterations of the step."""
+        return drive(self.step_gen(action))
+
+    def step_gen(self, action: Any) -> StepGen:
+        """:meth:`step` as a generator of the vehicle passes it needs.
+
+        Protocol: each ``yield`` gives a :data:`PassRequest` ``(pass_model, condition)``; the
+        driver sends back ``pass_model.run_pass(condition=condition)`` (or an equal result
+        from a batched call); the generator's return value (``StopIteration.value``) is the
+        usual ``(obs, reward, terminated, truncated, info)``. :meth:`step` is
+        ``drive(self.step_gen(action))``, so both give the same numbers bit for bit. A step
+        yields one pass after a possession that did work, then one per settlement iteration.
+        A bad action or a missing reset raises on the first ``next``, before any change.
+        """
         self._check_ready("step()")
         act = parse_action(action, self.n_segments)
         campaign, choices = int(act[0]), act[1:]
@@ -394,11 +431,11 @@ class TrackMaintenanceEnvV1(gym.Env):
             self.state, done = self._maintain(choices)
             self._mark_worked(before, self.state)
             if done.any:  # the pass on the maintained track drives the first iteration
-                driving = self.sim.run_pass(self.state)
+                driving = yield self._request(self.state)
             self._inspect(TrackProfile.from_pass(driving))  # the crews find the state they leave
         elif campaign == CAMPAIGN_INSPECT:
             self._inspect(self.profile)
-        records, unsafe = self._iterate(driving)
+        records, unsafe = yield from self._iterate(driving)
         reward, reward_info = self.cost_model(
             done,
             [(r["delta_passes"], r["indices"]) for r in records],
@@ -432,7 +469,7 @@ class TrackMaintenanceEnvV1(gym.Env):
         return self._observation(), reward, terminated, truncated, info
 
     def _info_base(self) -> dict[str, Any]:
-        return {
+        info = {
             "years": self.years,
             "passes": self.state.passes,
             "iteration": self.state.iteration,
@@ -440,3 +477,7 @@ class TrackMaintenanceEnvV1(gym.Env):
             "draws": dict(self.draws),
             "events": self.events.summary(),
         }
+        stats = getattr(self.sim.pass_model, "stats", None)
+        if stats is not None:  # a plug-in pass model: surrogate / fallback / audit counts
+            info["pass_model"] = stats()
+        return info

@@ -319,6 +319,11 @@ class NumericsParams(Validated):
         "of the entry-point group track_env.pass_models, e.g. 'surrogate' (physics/passes.py)",
         default="physics",
     )
+    pass_model_file: str | None = param(
+        "",
+        "file the plug-in pass model loads, e.g. surrogate weights (null: its committed default)",
+        default=None,
+    )
     audit_every: int = param(
         "passes",
         "a plug-in pass model also runs the physics every k-th pass and records its error "
@@ -331,5 +336,7 @@ class NumericsParams(Validated):
     def _check(self) -> None:
         if not isinstance(self.pass_model, str) or not self.pass_model.strip():
             raise ConfigError("pass_model", self.pass_model, "a pass model name, e.g. 'physics'")
+        if self.pass_model_file is not None and not isinstance(self.pass_model_file, str):
+            raise ConfigError("pass_model_file", self.pass_model_file, "a file path or null")
         if isinstance(self.audit_every, bool) or not isinstance(self.audit_every, int):
             raise ConfigError("audit_every", self.audit_every, "an integer in [0, 1000000]")

@@ -1,0 +1,416 @@
+"""The surrogate's system-level fidelity gates (issue 10, item 3): criteria and the long-term gate.
+
+Two gates judge the surrogate where it is used rather than pass by pass:
+
+* **long-term gate** (here): a do-nothing :class:`~track_env.physics.longterm.LongTermSimulation`
+  of each paper scenario (:data:`~track_env.studies.paper_baseline.collect.SCENARIOS`) for 30
+  years, once with numerics ``fast`` (the physics the surrogate imitates) and once with
+  ``surrogate``. Compared at the end: the largest settlement of the model profile
+  (``sim.settlement(state)``: relative to the undisturbed line, downward positive — what drives
+  the dynamics; the uniform part of the whole line is reported beside it, not gated) and the
+  largest static gap of the final condition (``sim.system.static_state(sim.condition(state))``).
+  Met when both relative differences are within :data:`LONGTERM_TOLERANCE` (5 %).
+* **env-returns gate** (``agents/surrogate_gate.py``, it needs the rules): mean episode returns
+  of tuned rules on the fast and the surrogate environment within :data:`RETURN_TOLERANCE`;
+  its criterion, :func:`compare_returns`, is here so both gates share one definition.
+
+Relative difference (:func:`relative_difference`): (surrogate − physics) / max(|physics|, floor).
+The floors (:data:`SETTLEMENT_FLOOR_MM`, :data:`GAP_FLOOR_MM`) make a physics value of ~0 (the
+flat track has no gap and ~0 differential settlement) judged by an absolute error instead:
+0.1 mm is the loop's own settlement step (``longterm.loop.threshold_mm``), below which the
+loop does not resolve a difference, and a fifth of the fastener's 0.5 mm re-shim resolution.
+
+Results are written one JSON line per scenario as it finishes; a rerun skips the scenarios the
+file already holds for the same settings (years, weights digest) and refuses a file of other
+settings.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "GAP_FLOOR_MM",
+    "LONGTERM_TOLERANCE",
+    "RETURN_FLOOR",
+    "RETURN_TOLERANCE",
+    "SETTLEMENT_FLOOR_MM",
+    "check_folder_weights",
+    "compare_quantity",
+    "compare_returns",
+    "compare_runs",
+    "gate_entry",
+    "load_jsonl",
+    "longterm_summary",
+    "relative_difference",
+    "run_longterm",
+    "run_longterm_gate",
+    "surrogate_weights",
+    "weights_digest",
+]
+
+LONGTERM_TOLERANCE = 0.05
+"""Issue 10: final maximum settlement and maximum gap within 5 % of the physics loop."""
+
+RETURN_TOLERANCE = 0.05
+"""Issue 10: mean episode returns within 5 % of the physics environment."""
+
+SETTLEMENT_FLOOR_MM = 0.1
+"""mm: least denominator of the settlement's relative difference (the loop's settlement step)."""
+
+GAP_FLOOR_MM = 0.1
+"""mm: least denominator of the gap's relative difference (flat track: gap 0)."""
+
+RETURN_FLOOR = 1e-3
+"""Reward units: least denominator of a return's relative difference (10 cost units at the v1
+reward scale 1e-4, ~1e-4 of a typical 30-year life-cycle cost; only a return of ~0 meets it)."""
+
+PHYSICS_NUMERICS = "fast"
+SURROGATE_NUMERICS = "surrogate"
+
+
+# --------------------------------------------------------------------------------------------
+# Criteria (pure functions)
+# --------------------------------------------------------------------------------------------
+
+
+def relative_difference(value: float, reference: float, floor: float = 0.0) -> float:
+    """Signed (value − reference) / max(|reference|, floor).
+
+    Args:
+        value: the surrogate's figure.
+        reference: the physics' figure.
+        floor: least denominator, in the figures' unit (≥ 0).
+
+    Raises:
+        ValueError: a non-finite input, a negative floor, or a zero denominator (reference 0
+            and floor 0).
+    """
+    for name, v in (("value", value), ("reference", reference), ("floor", floor)):
+        if not math.isfinite(v):
+            raise ValueError(f"{name} = {v!r} is invalid; allowed: a finite number")
+    if floor < 0.0:
+        raise ValueError(f"floor = {floor!r} is invalid; allowed: ≥ 0")
+    denom = max(abs(reference), floor)
+    if denom == 0.0:
+        raise ValueError("reference = 0 with floor = 0: the relative difference is undefined")
+    return (value - reference) / denom
+
+
+def gate_entry(value: float, limit: float) -> dict[str, float | bool]:
+    """``{"value", "limit", "met"}``: met when ``|value| ≤ limit`` (NaN never meets it)."""
+    return {"value": float(value), "limit": float(limit), "met": bool(abs(value) <= limit)}
+
+
+def compare_quantity(
+    physics: float, surrogate: float, floor: float, limit: float = LONGTERM_TOLERANCE
+) -> dict[str, float | bool]:
+    """One figure of both runs: their values, relative difference, floor, limit and met."""
+    rel = relative_difference(surrogate, physics, floor)
+    return {
+        "physics": float(physics),
+        "surrogate": float(surrogate),
+        "rel_diff": rel,
+        "floor": float(floor),
+        **{k: v for k, v in gate_entry(rel, limit).items() if k != "value"},
+    }
+
+
+def compare_runs(physics: Mapping[str, Any], surrogate: Mapping[str, Any]) -> dict[str, Any]:
+    """The long-term gate of one scenario from its two runs (:func:`run_longterm` outputs).
+
+    Returns:
+        ``settlement`` and ``gap`` (:func:`compare_quantity`, floors
+        :data:`SETTLEMENT_FLOOR_MM`, :data:`GAP_FLOOR_MM`), ``met`` (both), and
+        ``speedup`` (physics loop wall time / surrogate loop wall time, setup excluded).
+    """
+    settlement = compare_quantity(
+        physics["settlement_max_mm"], surrogate["settlement_max_mm"], SETTLEMENT_FLOOR_MM
+    )
+    gap = compare_quantity(physics["gap_max_mm"], surrogate["gap_max_mm"], GAP_FLOOR_MM)
+    run_s = surrogate["run_s"]
+    return {
+        "settlement": settlement,
+        "gap": gap,
+        "met": bool(settlement["met"] and gap["met"]),
+        "speedup": float(physics["run_s"] / run_s) if run_s > 0 else None,
+    }
+
+
+def compare_returns(
+    physics: Sequence[float],
+    surrogate: Sequence[float],
+    limit: float = RETURN_TOLERANCE,
+    floor: float = RETURN_FLOOR,
+) -> dict[str, Any]:
+    """The env-returns gate of one policy: paired episode returns on the same seeds.
+
+    Args:
+        physics: returns on the physics env, one per seed.
+        surrogate: returns on the surrogate env, the same seeds in the same order.
+        limit: the gate on the relative difference of the mean returns.
+        floor: least denominator (reward units).
+
+    Returns:
+        ``n``, ``mean_physics``, ``mean_surrogate``, ``rel_diff`` (of the means; the gated
+        figure), ``paired_rel_diff_mean`` and ``paired_rel_diff_max_abs`` (per seed
+        (R_sur − R_phys) / max(|R_phys|, floor)), ``limit``, ``met``.
+
+    Raises:
+        ValueError: empty or unequal-length inputs.
+    """
+    p = np.asarray(physics, dtype=float)
+    s = np.asarray(surrogate, dtype=float)
+    if p.size == 0 or p.shape != s.shape or p.ndim != 1:
+        raise ValueError(
+            f"returns: {p.size} physics and {s.size} surrogate; allowed: the same seeds (≥ 1)"
+        )
+    paired = np.array([relative_difference(b, a, floor) for a, b in zip(p, s, strict=True)])
+    rel = relative_difference(float(s.mean()), float(p.mean()), floor)
+    return {
+        "n": int(p.size),
+        "mean_physics": float(p.mean()),
+        "mean_surrogate": float(s.mean()),
+        "rel_diff": rel,
+        "paired_rel_diff_mean": float(paired.mean()),
+        "paired_rel_diff_max_abs": float(np.abs(paired).max()),
+        "limit": float(limit),
+        "met": bool(abs(rel) <= limit),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Settings of a gate folder
+# --------------------------------------------------------------------------------------------
+
+
+def surrogate_weights() -> Path:
+    """The weights file the ``surrogate`` numerics preset loads."""
+    from track_env.io.config_loader import load_config  # noqa: PLC0415
+    from track_env.surrogate.pass_model import DEFAULT_WEIGHTS  # noqa: PLC0415
+
+    chosen = load_config("flat", numerics=SURROGATE_NUMERICS).numerics.pass_model_file
+    return Path(chosen) if chosen else DEFAULT_WEIGHTS
+
+
+def weights_digest(path: str | Path) -> str:
+    """SHA-256 of a weights file (results of other weights are never reused)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def check_folder_weights(folder: str | Path, digest: str) -> None:
+    """Tie a result folder to one weights file: record its digest, or check the one recorded.
+
+    Raises:
+        ValueError: the folder holds results of other weights (naming both digests).
+    """
+    path = Path(folder) / "weights.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.exists():
+        old = json.loads(path.read_text(encoding="utf-8"))["weights_sha256"]
+        if old != digest:
+            raise ValueError(
+                f"{folder} holds results of other surrogate weights (sha256 {old[:12]}…, these "
+                f"are {digest[:12]}…): use another output folder or delete it"
+            )
+        return
+    path.write_text(json.dumps({"weights_sha256": digest}) + "\n", encoding="utf-8")
+
+
+# --------------------------------------------------------------------------------------------
+# The long-term gate
+# --------------------------------------------------------------------------------------------
+
+
+def run_longterm(scenario: str, numerics: str, years: float) -> dict[str, Any]:
+    """A do-nothing long-term run of one scenario and its final figures.
+
+    Args:
+        scenario: a ``configs/scenarios`` name.
+        numerics: ``fast`` or ``surrogate``.
+        years: service years of traffic.
+
+    Returns:
+        ``numerics``; ``settlement_max_mm`` (model profile, relative to the undisturbed line,
+        downward positive), ``reference_settlement_mm`` (uniform part, not gated),
+        ``gap_max_mm`` (static gap of the final condition); ``iterations``, ``years_reached``
+        (< ``years`` if the loop's iteration cap stopped it); ``setup_s`` (model build and the
+        flat reference pass), ``run_s`` (the loop), ``wall_s``; ``pass_model`` (the
+        surrogate's counts of surrogate and fallback passes; ``None`` for the physics).
+    """
+    from track_env.io.config_loader import load_config  # noqa: PLC0415
+    from track_env.physics.longterm import LongTermSimulation  # noqa: PLC0415
+
+    t0 = time.perf_counter()
+    sim = LongTermSimulation(load_config(scenario, numerics=numerics))
+    t1 = time.perf_counter()
+    state = sim.initial_state()
+    for _, after in sim.run(state, years=years):
+        state = after
+    t2 = time.perf_counter()
+    gap = sim.system.static_state(sim.condition(state)).gap
+    stats = getattr(sim.pass_model, "stats", None)
+    return {
+        "numerics": numerics,
+        "settlement_max_mm": float(np.max(sim.settlement(state))) * 1e3,
+        "reference_settlement_mm": sim.reference_settlement(state) * 1e3,
+        "gap_max_mm": float(np.max(gap)) * 1e3,
+        "iterations": int(state.iteration),
+        "years_reached": float(sim.years(state.passes)),
+        "setup_s": t1 - t0,
+        "run_s": t2 - t1,
+        "wall_s": time.perf_counter() - t0,
+        "pass_model": stats() if callable(stats) else None,
+    }
+
+
+Runner = Callable[[str, str, float], dict[str, Any]]
+
+
+def _scenario_record(scenario: str, years: float, digest: str, runner: Runner) -> dict[str, Any]:
+    physics = runner(scenario, PHYSICS_NUMERICS, years)
+    surrogate = runner(scenario, SURROGATE_NUMERICS, years)
+    return {
+        "scenario": scenario,
+        "years": float(years),
+        "weights_sha256": digest,
+        "physics": physics,
+        "surrogate": surrogate,
+        **compare_runs(physics, surrogate),
+    }
+
+
+def _run_task(task: tuple[str, float, str, Runner]) -> dict[str, Any]:
+    from threadpoolctl import threadpool_limits  # noqa: PLC0415
+
+    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
+        return _scenario_record(*task)
+
+
+def load_jsonl(path: str | Path) -> list[dict[str, Any]]:
+    """The records of a JSONL file (none if absent); a cut-off last line is dropped.
+
+    Raises:
+        ValueError: a malformed line before the last.
+    """
+    p = Path(path)
+    if not p.exists():
+        return []
+    lines = p.read_text(encoding="utf-8").splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i == len(lines) - 1:
+                break
+            raise ValueError(f"{p}:{i + 1}: not a JSON record") from None
+    return out
+
+
+def run_longterm_gate(
+    scenarios: Iterable[str],
+    out_jsonl: str | Path,
+    *,
+    years: float = 30.0,
+    digest: str | None = None,
+    workers: int = 1,
+    runner: Runner = run_longterm,
+    progress: Callable[[dict[str, Any]], Any] | None = None,
+) -> list[dict[str, Any]]:
+    """Both runs of every scenario, one JSON line each as it finishes; finished ones skipped.
+
+    Args:
+        scenarios: scenario names.
+        out_jsonl: the result file (created with its folder).
+        years: service years of each run (30: the gate).
+        digest: the surrogate weights' SHA-256 (default: of :func:`surrogate_weights`).
+        workers: processes (1: this process); one scenario (both runs) per task, so both runs
+            of a scenario are timed in the same process.
+        runner: one run (:func:`run_longterm`; tests replace it).
+        progress: called with each new record.
+
+    Returns:
+        The records of the file for these scenarios, in the order given.
+
+    Raises:
+        ValueError: ``years`` ≤ 0, ``workers`` < 1, or a file of other years or weights.
+    """
+    if not (math.isfinite(years) and years > 0.0):
+        raise ValueError(f"years = {years!r} is invalid; allowed: > 0")
+    if workers < 1:
+        raise ValueError(f"workers = {workers!r} is invalid; allowed: ≥ 1")
+    scenarios = list(scenarios)
+    digest = digest or weights_digest(surrogate_weights())
+    path = Path(out_jsonl)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    records = load_jsonl(path)
+    for r in records:
+        if r["years"] != float(years) or r["weights_sha256"] != digest:
+            raise ValueError(
+                f"{path} holds runs of other settings ({r['scenario']}: years {r['years']:g}, "
+                f"weights {r['weights_sha256'][:12]}…; this run: years {years:g}, weights "
+                f"{digest[:12]}…): use another output folder"
+            )
+    if path.exists():  # rewrite without a cut-off last line before appending
+        path.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
+    done = {r["scenario"] for r in records}
+    tasks = [(s, float(years), digest, runner) for s in scenarios if s not in done]
+    with path.open("a", encoding="utf-8") as fh:
+
+        def write(rec: dict[str, Any]) -> None:
+            fh.write(json.dumps(rec) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+            records.append(rec)
+            if progress is not None:
+                progress(rec)
+
+        if workers == 1 or len(tasks) <= 1:
+            for task in tasks:
+                write(_run_task(task))
+        else:
+            import multiprocessing as mp  # noqa: PLC0415
+
+            with mp.get_context("spawn").Pool(min(workers, len(tasks))) as pool:
+                for rec in pool.imap_unordered(_run_task, tasks):
+                    write(rec)
+    by = {r["scenario"]: r for r in records}
+    return [by[s] for s in scenarios if s in by]
+
+
+def longterm_summary(records: Sequence[Mapping[str, Any]], scenarios: Sequence[str]) -> dict:
+    """The long-term gate over scenarios: the worst relative differences and met.
+
+    Returns:
+        ``complete`` (every scenario has a record), ``gates`` (``settlement`` and ``gap``:
+        value = the largest |relative difference| over the scenarios (``None`` before any),
+        limit, met — met only when complete), ``fallbacks`` (surrogate runs' fallback
+        passes, summed) and ``surrogate_passes``.
+    """
+    have = {r["scenario"] for r in records}
+    complete = all(s in have for s in scenarios)
+    gates = {}
+    for key in ("settlement", "gap"):
+        if not records:  # nothing run yet: no value (strict JSON has no infinity)
+            gates[key] = {"value": None, "limit": LONGTERM_TOLERANCE, "met": False}
+            continue
+        entry = gate_entry(max(abs(r[key]["rel_diff"]) for r in records), LONGTERM_TOLERANCE)
+        entry["met"] = bool(entry["met"] and complete)
+        gates[key] = entry
+    counts = [r["surrogate"].get("pass_model") or {} for r in records]
+    return {
+        "complete": complete,
+        "gates": gates,
+        "fallbacks": int(sum(c.get("fallback", 0) for c in counts)),
+        "surrogate_passes": int(sum(c.get("surrogate", 0) for c in counts)),
+    }

@@ -1,0 +1,138 @@
+"""The pass surrogate's network (torch): a dilated residual 1-D convolution along the track.
+
+Each output position sees ± ``receptive_field`` supports (the vehicle's length and the
+response of its suspension to long waves); convolutions make the map translation-equivariant,
+so the same weights serve models of any length on the same support spacing. The vehicle's
+extremes are per-position proxies reduced over the evaluation window (max or min), which is
+how the physics defines those indices.
+
+Weights are saved as plain tensors and Python numbers (:func:`save_weights`) and loaded with
+``torch.load(weights_only=True)``: loading never executes code from the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from track_env.surrogate.features import (
+    INPUT_CHANNELS,
+    N_PROFILE_TARGETS,
+    SCALAR_REDUCTIONS,
+    TARGET_CHANNELS,
+    Grid,
+)
+
+__all__ = ["WEIGHTS_FORMAT", "PassNet", "load_weights", "predict", "save_weights"]
+
+WEIGHTS_FORMAT = 1
+
+
+class _Block(nn.Module):
+    """GELU → dilated conv → GELU → 1×1 conv, added to its input."""
+
+    def __init__(self, width: int, kernel: int, dilation: int) -> None:
+        super().__init__()
+        pad = dilation * (kernel - 1) // 2
+        self.conv = nn.Conv1d(width, width, kernel, dilation=dilation, padding=pad)
+        self.mix = nn.Conv1d(width, width, 1)
+        self.act = nn.GELU()
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        return h + self.mix(self.act(self.conv(self.act(h))))
+
+
+class PassNet(nn.Module):
+    """Static state (scaled, :data:`INPUT_CHANNELS`) → dynamic envelopes and vehicle extremes.
+
+    Args:
+        width: channels of the hidden layers.
+        kernel: convolution kernel size (odd).
+        dilations: one residual block per entry.
+    """
+
+    def __init__(
+        self, width: int = 64, kernel: int = 5, dilations: tuple[int, ...] = (1, 2, 4, 8, 16, 32)
+    ) -> None:
+        super().__init__()
+        if kernel % 2 != 1 or kernel < 1:
+            raise ValueError(f"kernel = {kernel!r}; allowed: an odd integer ≥ 1")
+        self.arch = {"width": int(width), "kernel": int(kernel), "dilations": list(dilations)}
+        self.inp = nn.Conv1d(len(INPUT_CHANNELS), width, 1)
+        self.blocks = nn.ModuleList(_Block(width, kernel, d) for d in dilations)
+        self.out = nn.Conv1d(width, len(TARGET_CHANNELS), 1)
+
+    @property
+    def receptive_field(self) -> int:
+        """Supports on each side an output depends on."""
+        k = self.arch["kernel"]
+        return sum(d * (k - 1) // 2 for d in self.arch["dilations"])
+
+    def forward(
+        self, x: torch.Tensor, in_window: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Profiles ``(B, 6, n)`` and window-reduced scalars ``(B, 3)``.
+
+        Args:
+            x: ``(B, len(INPUT_CHANNELS), n)`` scaled inputs.
+            in_window: ``(n,)`` bool, the evaluation window.
+        """
+        h = self.inp(x)
+        for block in self.blocks:
+            h = block(h)
+        y = self.out(h)
+        profiles = y[:, :N_PROFILE_TARGETS]
+        scalars = []
+        for channel, how in SCALAR_REDUCTIONS.items():
+            v = y[:, channel][:, in_window]
+            scalars.append(v.amax(dim=1) if how == "max" else v.amin(dim=1))
+        return profiles, torch.stack(scalars, dim=1)
+
+
+def predict(net: PassNet, grid: Grid, x: np.ndarray, batch: int = 256) -> tuple[np.ndarray, ...]:
+    """Scaled profiles ``(N, 6, n)`` and scalars ``(N, 3)`` for inputs ``x``."""
+    mask = torch.as_tensor(grid.in_window)
+    outs_p, outs_s = [], []
+    with torch.no_grad():
+        for i in range(0, len(x), batch):
+            p, s = net(torch.as_tensor(x[i : i + batch]), mask)
+            outs_p.append(p.numpy())
+            outs_s.append(s.numpy())
+    return np.concatenate(outs_p), np.concatenate(outs_s)
+
+
+def save_weights(net: PassNet, path: str | Path, meta: dict[str, Any]) -> None:
+    """Write the network's tensors, architecture and ``meta`` (plain types only) to ``path``."""
+    payload = {
+        "format": WEIGHTS_FORMAT,
+        "arch": net.arch,
+        "state_dict": {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()},
+        "meta": meta,
+    }
+    tmp = Path(str(path) + ".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def load_weights(path: str | Path) -> tuple[PassNet, dict[str, Any]]:
+    """The network (eval mode) and metadata stored at ``path``, loaded without running code.
+
+    Raises:
+        FileNotFoundError: no file there.
+        ValueError: not a pass-surrogate weights file of this format.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no surrogate weights at {path}")
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    if not isinstance(payload, dict) or payload.get("format") != WEIGHTS_FORMAT:
+        raise ValueError(f"{path}: not pass-surrogate weights of format {WEIGHTS_FORMAT}")
+    arch = payload["arch"]
+    net = PassNet(arch["width"], arch["kernel"], tuple(arch["dilations"]))
+    net.load_state_dict(payload["state_dict"])
+    net.eval()
+    return net, payload["meta"]

@@ -1,0 +1,251 @@
+"""The learned pass model: exact static state, network for the dynamics, physics as a fallback.
+
+``numerics.pass_model: surrogate`` (``configs/numerics/surrogate.yaml``) makes
+:class:`~track_env.physics.longterm.LongTermSimulation` build a :class:`SurrogatePassModel`
+through the entry point ``track_env.pass_models: surrogate = build``. Each pass:
+
+1. the static state of the condition is solved exactly (the physics' own solver);
+2. a state outside the training ranges (gap depth, settlement deviation and curvature, shims,
+   static pressure — the weights' ``input_ranges``) or at another speed runs the physics pass
+   instead, counted as a ``fallback``;
+3. otherwise the network predicts the dynamic envelopes and vehicle extremes, assembled into a
+   :class:`~track_env.physics.system.PassResult` by the same code as the kernel's pass
+   (:meth:`TrackSystem.assemble_result`), so indices and stress measures are defined once;
+4. with ``numerics.audit_every`` = k > 0 every k-th surrogate pass also runs the physics and
+   records the errors (:attr:`SurrogatePassModel.audits`).
+
+Many models (one per environment) share one loaded network (:class:`SurrogateBatch`), which
+evaluates the passes of many environments in one call (:meth:`SurrogateBatch.run_batch`, the
+``batch_group`` protocol of :mod:`track_env.env.batched`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from track_env.physics.system import PassResult, TrackCondition, TrackSystem
+from track_env.physics.validation import ConfigError
+from track_env.surrogate.features import Grid, decode_batch, encode_inputs, envelopes_at
+from track_env.surrogate.fidelity import index_errors, stress_errors
+from track_env.surrogate.model_card import out_of_range, physics_mismatch
+
+__all__ = ["DEFAULT_WEIGHTS", "SurrogateBatch", "SurrogatePassModel", "build", "shared_batch"]
+
+DEFAULT_WEIGHTS = Path(__file__).parent / "weights" / "v1.pt"
+"""The committed weights (model card beside them: ``v1.md``)."""
+
+AUDITED_INDICES = (
+    "wheel_rail_force_max_kN",
+    "wheel_unloading_rate",
+    "carbody_acceleration_max_ms2",
+    "subgrade_stress_max_kPa",
+)
+SPEED_TOLERANCE_KMH = 0.5
+
+_SHARED: dict[Path, SurrogateBatch] = {}
+
+
+class SurrogateBatch:
+    """One loaded network and the batched evaluation of passes on it.
+
+    Args:
+        weights: path of a weights file (:func:`~track_env.surrogate.network.save_weights`).
+        threads: torch threads for inference (1: environments are parallel already).
+    """
+
+    def __init__(self, weights: str | Path, threads: int = 1) -> None:
+        import torch  # noqa: PLC0415 (optional dependency: only the surrogate needs it)
+
+        from track_env.surrogate.network import load_weights  # noqa: PLC0415
+
+        self._torch = torch
+        if threads:
+            torch.set_num_threads(threads)
+        self.weights = Path(weights)
+        self.net, self.meta = load_weights(self.weights)
+
+    def run_batch(
+        self, models: list[SurrogatePassModel], conditions: list[TrackCondition]
+    ) -> list[PassResult]:
+        """The passes of ``models[i]`` on ``conditions[i]``, the network run once per grid."""
+        results: list[PassResult | None] = [None] * len(models)
+        pending: dict[int, list[tuple[int, Any]]] = {}
+        for i, (model, cond) in enumerate(zip(models, conditions, strict=True)):
+            static = model.system.static_state(cond)
+            if model.fallback_reason(cond, static):
+                results[i] = model.physics_pass(cond)
+            else:
+                pending.setdefault(id(model.grid), []).append((i, static))
+        for items in pending.values():
+            first = models[items[0][0]]
+            grid = first.grid
+            statics = [s for _, s in items]
+            conds = [conditions[i] for i, _ in items]
+            decoded = self._predict(grid, conds, statics)
+            for k, (i, static) in enumerate(items):
+                results[i] = models[i].assemble(
+                    conditions[i], static, envelopes_at(grid, decoded, k)
+                )
+        return results  # type: ignore[return-value]
+
+    def _predict(self, grid: Grid, conds, statics) -> dict[str, np.ndarray]:
+        rail = np.stack([s.rail_displacement for s in statics])
+        slab = np.stack([s.slab_displacement for s in statics])
+        force = np.stack([s.subgrade_force for s in statics])
+        x = encode_inputs(
+            grid,
+            np.stack([c.settlement for c in conds]),
+            np.stack([c.shims for c in conds]),
+            rail,
+            slab,
+            np.stack([s.gap for s in statics]),
+            force,
+        )
+        torch = self._torch
+        with torch.inference_mode():
+            prof, scal = self.net(torch.from_numpy(x), torch.from_numpy(grid.in_window))
+        return decode_batch(grid, prof.numpy(), scal.numpy(), rail, slab, force)
+
+
+def shared_batch(weights: str | Path | None = None) -> SurrogateBatch:
+    """The process-wide :class:`SurrogateBatch` of ``weights`` (loaded once)."""
+    path = Path(weights or DEFAULT_WEIGHTS).resolve()
+    if path not in _SHARED:
+        _SHARED[path] = SurrogateBatch(path)
+    return _SHARED[path]
+
+
+class SurrogatePassModel:
+    """The surrogate pass on one system (grid, vehicle, track), with fallback and audit.
+
+    Args:
+        system: the physics model the passes are for.
+        weights: weights file (default: :data:`DEFAULT_WEIGHTS`).
+
+    Raises:
+        ConfigError: the weights were made for another vehicle, track or dynamic numerics, or
+            the system has more than one subgrade spring per fastener bay.
+    """
+
+    def __init__(self, system: TrackSystem, weights: str | Path | None = None) -> None:
+        self.system = system
+        self.batch_group = shared_batch(weights)
+        meta = self.batch_group.meta
+        wrong = physics_mismatch(system, meta)
+        if wrong:
+            raise ConfigError(
+                "numerics.pass_model",
+                "surrogate",
+                f"a model of the physics its weights imitate ({self.batch_group.weights.name}: "
+                f"{', '.join(wrong)} differ; vehicle {meta['vehicle']}, track {meta['track']}, "
+                f"numerics {meta['numerics']}); use numerics 'fast' or retrain "
+                "(scripts/train_surrogate.py)",
+            )
+        try:
+            self.grid = Grid.of(system)
+        except ValueError as exc:
+            raise ConfigError(
+                "numerics.subgrade_springs_per_bay",
+                system.layout.subgrade_springs_per_bay,
+                "1 for the surrogate",
+            ) from exc
+        self.ranges = dict(meta["input_ranges"])
+        self.speed_range = tuple(meta["speed_kmh"])
+        self.audit_every = int(system.config.numerics.audit_every)
+        self.counts = {"surrogate": 0, "fallback": 0, "audited": 0}
+        self.fallback_reasons: dict[str, int] = {}
+        self.audits: list[dict[str, Any]] = []
+
+    # ------------------------------------------------------------------------------------
+    def run_pass(
+        self, speed_kmh: float | None = None, condition: TrackCondition | None = None
+    ) -> PassResult:
+        """One pass on ``condition`` (default: the system's) at the scenario's speed.
+
+        Raises:
+            ConfigError: a speed other than the scenario's (the surrogate has no speed input;
+                the physics runs only for states, not for speeds, outside its range).
+        """
+        cfg_speed = self.system.config.speed_kmh
+        if speed_kmh is not None and abs(float(speed_kmh) - cfg_speed) > 1e-9:
+            raise ConfigError("speed_kmh", speed_kmh, f"the scenario's {cfg_speed:g} km/h")
+        cond = self.system.condition if condition is None else condition
+        return self.batch_group.run_batch([self], [cond])[0]
+
+    def fallback_reason(self, condition: TrackCondition, static) -> list[str]:
+        """Why this state goes to the physics (empty: the surrogate may run it); counted."""
+        lo, hi = self.speed_range
+        speed = self.system.config.speed_kmh
+        reasons = []
+        if not lo - SPEED_TOLERANCE_KMH <= speed <= hi + SPEED_TOLERANCE_KMH:
+            reasons.append("speed_kmh")
+        reasons += out_of_range(
+            self.ranges,
+            condition.settlement,
+            condition.shims,
+            static.gap,
+            static.subgrade_force / self.grid.spring_area,
+            self.grid.in_window,
+        )
+        for r in reasons:
+            self.fallback_reasons[r] = self.fallback_reasons.get(r, 0) + 1
+        return reasons
+
+    def physics_pass(self, condition: TrackCondition) -> PassResult:
+        """The kernel's pass (a fallback)."""
+        self.counts["fallback"] += 1
+        return self.system.run_pass(condition=condition)
+
+    def assemble(self, condition: TrackCondition, static, dynamic) -> PassResult:
+        """The surrogate's pass result; every ``audit_every``-th one is checked by the physics."""
+        cfg = self.system.config
+        result = self.system.assemble_result(
+            cfg.speed_kmh, cfg.numerics.time_step, 0, {}, dynamic, static, condition
+        )
+        self.counts["surrogate"] += 1
+        if self.audit_every and self.counts["surrogate"] % self.audit_every == 0:
+            self._audit(condition, result)
+        return result
+
+    def _audit(self, condition: TrackCondition, result: PassResult) -> None:
+        physics = self.system.run_pass(condition=condition)
+        self.counts["audited"] += 1
+        area, mask = self.system.model.spring_area, self.grid.in_window
+        measure = (
+            self.system.config.longterm.settlement.stress_measure
+            if self.system.config.longterm
+            else "amplitude"
+        )
+        from track_env.physics.longterm import driving_pressure  # noqa: PLC0415
+
+        s_hat = driving_pressure(result, measure, area)[None, :]
+        s = driving_pressure(physics, measure, area)[None, :]
+        entry = {
+            "pass": self.counts["surrogate"],
+            "stress_rel_l2": float(stress_errors(s_hat, s, mask)[0]),
+        }
+        for key in AUDITED_INDICES:
+            entry[key] = float(
+                index_errors(np.array(result.indices[key]), np.array(physics.indices[key]), key)
+            )
+        self.audits.append(entry)
+
+    def stats(self) -> dict[str, Any]:
+        """Counts of surrogate, fallback and audited passes, fallback reasons, last audit."""
+        return {
+            **self.counts,
+            "fallback_reasons": dict(self.fallback_reasons),
+            "last_audit": self.audits[-1] if self.audits else None,
+        }
+
+
+def build(system: TrackSystem) -> SurrogatePassModel:
+    """Entry point of ``track_env.pass_models``: the surrogate on ``system``.
+
+    Its weights: ``numerics.pass_model_file`` (relative paths from the working directory),
+    else :data:`DEFAULT_WEIGHTS`.
+    """
+    return SurrogatePassModel(system, weights=system.config.numerics.pass_model_file)
