@@ -5,10 +5,15 @@ strings). Keys:
 
 * ``algo``: ``ppo`` (stable-baselines3 ``PPO``) or ``maskable_ppo`` (sb3-contrib
   ``MaskablePPO``, masks from the env's ``action_masks()``, ``MaskableEvalCallback``).
-* ``env_id`` (default ``TrackMaintenanceFast-v0``), ``env_kwargs`` (passed to
-  ``gymnasium.make``, e.g. ``observation_mode``), ``env_config`` (an env config name or path,
-  default ``default``), ``env_config_overrides`` (a mapping deep-merged into that env config
-  and validated like it, e.g. ``{horizon_years: 0.02}``).
+* ``env_id`` (default ``TrackMaintenanceFast-v0``; one of the registered ids,
+  :data:`track_env.registration.ENV_IDS` for v0 and :data:`~track_env.registration.ENV_IDS_V1`
+  for v1), ``env_kwargs`` (passed to ``gymnasium.make``, e.g. ``observation_mode``; the env id
+  picks the numerics), ``env_config`` (an env config name or path, default ``default``; a v1 id
+  needs a v1 env config such as ``v1``), ``env_config_overrides`` (a mapping deep-merged into
+  that env config and validated like it, e.g. ``{horizon_years: 0.02}``).
+* ``vec_env`` (:data:`VEC_ENVS`): ``subproc`` (default), one process per env; ``batched`` (v1
+  ids only), all envs in this process under :class:`~track_env.env.batched.BatchedVecEnvV1`,
+  their passes in one batched pass-model call per round (:mod:`agents.train`).
 * ``policy`` (``MlpPolicy``; ``MultiInputPolicy`` for ``observation_mode: dict``),
   ``policy_kwargs`` (``net_arch`` as a list or ``{pi: [...], vf: [...]}``, ``activation_fn``
   as a name in :data:`ACTIVATIONS`, other keys passed on), ``device`` (default ``cpu``).
@@ -24,29 +29,41 @@ strings). Keys:
   ``n_eval_envs`` (``null``: ``min(n_eval_episodes, n_envs)``).
 
 Integer keys accept integral floats (``n_timesteps: 2.0e5``), as RL Zoo files often write them.
+
+RL Zoo: :func:`from_rl_zoo` reads one entry of a zoo hyperparameter file (keyed by env id,
+``configs/agents/rl_zoo/maskable_ppo.yml``), so ``rl_zoo3.train`` and ``track-env train`` agree.
 """
 
 from __future__ import annotations
 
+import ast
 import copy
 import dataclasses
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from track_env.env.config import EnvConfig, load_env_config
+from track_env.env.config_v1 import EnvConfigV1, load_env_config_v1
 from track_env.io.config_loader import config_path, deep_merge, from_mapping, load_yaml
+from track_env.io.dataclass_mapping import MISSING
 from track_env.physics.validation import ConfigError, Validated, param
+from track_env.registration import ENV_IDS, ENV_IDS_V1
 
 __all__ = [
     "ACTIVATIONS",
     "ALGOS",
     "ALGO_KWARGS",
     "NORMALIZE_KWARGS",
+    "VEC_ENVS",
+    "ZOO_ALGOS",
     "AgentConfig",
     "agent_config_path",
     "build_env_config",
+    "env_numerics",
+    "from_rl_zoo",
     "load_agent_config",
     "validate_agent_config",
 ]
@@ -54,34 +71,23 @@ __all__ = [
 ALGOS = ("ppo", "maskable_ppo")
 """Algorithm names of the ``algo`` key (and of ``track-env train --algo``)."""
 
+VEC_ENVS = ("subproc", "batched")
+"""Values of the ``vec_env`` key: one process per env, or v1 envs batched in this process."""
+
+ENV_IDS_ALL: dict[str, str] = {**ENV_IDS, **ENV_IDS_V1}
+"""Every registered id → the numerics preset it builds."""
+
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 """Names allowed for ``policy_kwargs.activation_fn`` (mapped to ``torch.nn`` classes)."""
 
-ALGO_KWARGS = (
-    "learning_rate",
-    "n_steps",
-    "batch_size",
-    "n_epochs",
-    "gamma",
-    "gae_lambda",
-    "ent_coef",
-    "vf_coef",
-    "max_grad_norm",
-    "clip_range",
-    "clip_range_vf",
-    "normalize_advantage",
-    "target_kl",
+ALGO_KWARGS = tuple(
+    "learning_rate n_steps batch_size n_epochs gamma gae_lambda ent_coef vf_coef max_grad_norm "
+    "clip_range clip_range_vf normalize_advantage target_kl".split()
 )
 """Agent-config keys passed unchanged to ``PPO`` / ``MaskablePPO`` (when given)."""
 
-NORMALIZE_KWARGS = (
-    "norm_obs",
-    "norm_reward",
-    "clip_obs",
-    "clip_reward",
-    "epsilon",
-    "norm_obs_keys",
-    "gamma",
+NORMALIZE_KWARGS = tuple(
+    "norm_obs norm_reward clip_obs clip_reward epsilon norm_obs_keys gamma".split()
 )
 """Keys allowed in the ``normalize`` mapping (``VecNormalize`` arguments)."""
 
@@ -103,7 +109,9 @@ class AgentConfig(Validated):
 
     algo: str = param("", "algorithm", choices=ALGOS)
     n_timesteps: int = _int_field("step", 1, None, "total environment steps")
-    env_id: str = param("", "Gymnasium id", default="TrackMaintenanceFast-v0")
+    env_id: str = param(
+        "", "Gymnasium id", default="TrackMaintenanceFast-v0", choices=tuple(ENV_IDS_ALL)
+    )
     env_kwargs: Any = field(default_factory=dict)
     env_config: str = param("", "env config name or path", default="default")
     env_config_overrides: Any = field(default_factory=dict)
@@ -111,6 +119,7 @@ class AgentConfig(Validated):
     policy_kwargs: Any = field(default_factory=dict)
     device: str = param("", "torch device", default="cpu")
     n_envs: int | None = _int_field("", 1, 100, "training workers", default=None)
+    vec_env: str = param("", "vector env of the workers", default="subproc", choices=VEC_ENVS)
     normalize: Any = field(default_factory=lambda: dict(DEFAULT_NORMALIZE))
     eval_freq: int = _int_field("step", 0, None, "between evaluations", default=10_000)
     n_eval_episodes: int = _int_field("", 1, 1000, "episodes per evaluation", default=8)
@@ -142,6 +151,17 @@ class AgentConfig(Validated):
             raise ConfigError(
                 "env_kwargs.config", self.env_kwargs["config"], "env_config / env_config_overrides"
             )
+        if self.vec_env == "batched":
+            if self.env_id not in ENV_IDS_V1:
+                v1_ids = ", ".join(ENV_IDS_V1)
+                why = f"'subproc' for env_id {self.env_id} ('batched' needs a v1 id: {v1_ids})"
+                raise ConfigError("vec_env", self.vec_env, why)
+            if "numerics" in self.env_kwargs:
+                raise ConfigError(
+                    "env_kwargs.numerics",
+                    self.env_kwargs["numerics"],
+                    f"left out (env_id {self.env_id} picks {ENV_IDS_V1[self.env_id]!r})",
+                )
         _check_normalize(self.normalize)
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and act not in ACTIVATIONS:
@@ -240,7 +260,16 @@ def load_agent_config(name_or_path: str | Path) -> AgentConfig:
     return validate_agent_config(load_yaml(path), file=str(path))
 
 
-def build_env_config(cfg: AgentConfig | Mapping[str, Any], file: str | None = None) -> EnvConfig:
+def env_numerics(env_id: str) -> str:
+    """The numerics preset a registered id builds; ``ConfigError`` for another id."""
+    if env_id not in ENV_IDS_ALL:
+        raise ConfigError("env_id", env_id, "one of " + ", ".join(ENV_IDS_ALL))
+    return ENV_IDS_ALL[env_id]
+
+
+def build_env_config(
+    cfg: AgentConfig | Mapping[str, Any], file: str | None = None
+) -> EnvConfig | EnvConfigV1:
     """The env config of an agent config: ``env_config`` with ``env_config_overrides``.
 
     Args:
@@ -248,12 +277,121 @@ def build_env_config(cfg: AgentConfig | Mapping[str, Any], file: str | None = No
         file: the agent config's file, for error messages.
 
     Returns:
-        The validated :class:`EnvConfig` (overrides checked like the env YAML itself).
+        The validated :class:`EnvConfig` (v0 ``env_id``) or :class:`EnvConfigV1` (v1 one),
+        overrides checked like the env YAML itself.
+
+    Raises:
+        ConfigError: a bad override, or an env config of the other version than ``env_id``.
     """
     if not isinstance(cfg, AgentConfig):
         cfg = validate_agent_config(cfg, file=file)
-    base = load_env_config(cfg.env_config)
+    v1 = cfg.env_id in ENV_IDS_V1
+    cls, load = (EnvConfigV1, load_env_config_v1) if v1 else (EnvConfig, load_env_config)
+    try:
+        base = load(cfg.env_config)
+    except ConfigError as err:
+        if not (err.value is MISSING or str(err.allowed).startswith("a known key")):
+            raise
+        # a v0 file read as v1 misses v1's keys; a v1 file read as v0 has unknown ones
+        raise ConfigError(
+            "env_config",
+            cfg.env_config,
+            f"a {'v1' if v1 else 'v0'} env config for env_id {cfg.env_id} "
+            f"(e.g. {'v1' if v1 else 'default'}; reading it failed: {err})",
+            file,
+        ) from err
     if not cfg.env_config_overrides:
         return base
     data = deep_merge(dataclasses.asdict(base), cfg.env_config_overrides)
-    return from_mapping(EnvConfig, data, file=file, key_prefix="env_config_overrides")
+    return from_mapping(cls, data, file=file, key_prefix="env_config_overrides")
+
+
+# RL Zoo hyperparameter files -----------------------------------------------------------------
+
+ZOO_ALGOS: dict[str, str] = {"ppo": "ppo", "ppo_mask": "maskable_ppo"}
+"""RL Zoo's ``--algo`` name → this package's ``algo``."""
+
+_ZOO_SAME = ("policy", "n_envs", "n_timesteps", *ALGO_KWARGS)  # the same key in both
+_ZOO_KEYS = (*_ZOO_SAME, "normalize", "policy_kwargs")
+_TORCH_NN = dict(zip("Tanh ReLU ELU LeakyReLU GELU SiLU".split(), ACTIVATIONS, strict=True))
+_LITERAL = "literals (numbers, strings, lists, {...}, dict(...)) and nn." + ", nn.".join(_TORCH_NN)
+
+
+def _zoo_value(key: str, node: ast.AST, text: str) -> Any:
+    """The value of one node of an RL Zoo Python string (literals only: no code runs)."""
+    at = functools.partial(_zoo_value, key, text=text)
+    if isinstance(node, ast.Constant):
+        return node.value
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        return -at(node.operand)
+    if isinstance(node, (ast.List, ast.Tuple)):
+        return [at(e) for e in node.elts]
+    if isinstance(node, ast.Dict) and None not in node.keys:
+        return {at(k): at(v) for k, v in zip(node.keys, node.values, strict=True)}
+    if isinstance(node, ast.Call) and ast.unparse(node.func) == "dict" and not node.args:
+        if all(k.arg is not None for k in node.keywords):
+            return {k.arg: at(k.value) for k in node.keywords}
+    if isinstance(node, ast.Attribute) and ast.unparse(node.value) in ("nn", "th.nn", "torch.nn"):
+        if node.attr in _TORCH_NN:  # RL Zoo's files name torch.nn's activations so
+            return _TORCH_NN[node.attr]
+    raise ConfigError(key, text, _LITERAL)
+
+
+def _zoo_literal(key: str, value: Any) -> Any:
+    """An RL Zoo value that may be a Python string (``normalize``, ``policy_kwargs``)."""
+    if not isinstance(value, str):
+        return value
+    try:
+        return _zoo_value(key, ast.parse(value, mode="eval").body, value)
+    except SyntaxError as err:
+        raise ConfigError(key, value, _LITERAL) from err
+
+
+def from_rl_zoo(
+    entry: Mapping[str, Any],
+    env_id: str,
+    *,
+    algo: str = "ppo_mask",
+    vec_env: str = "subproc",
+    env_kwargs: Mapping[str, Any] | None = None,
+    **extra: Any,
+) -> AgentConfig:
+    """The :class:`AgentConfig` of ``FILE[env_id]`` of an RL Zoo hyperparameter file.
+
+    The zoo's keys: ``policy``, ``n_envs``, ``n_timesteps``, the algorithm's arguments,
+    ``normalize`` (bool, mapping or a Python string; its ``gamma`` is the algorithm's, as the
+    zoo sets it; left out: none) and ``policy_kwargs`` (mapping or a Python string such as
+    ``"dict(net_arch=[64], activation_fn=nn.Tanh)"``). The zoo ``eval``-s the strings; they
+    are parsed as literals here. Schedules (``lin_3e-4``) are refused, as by the YAML.
+
+    Args:
+        entry: the entry (a mapping).
+        env_id: its key, a registered id.
+        algo: RL Zoo's algorithm name (:data:`ZOO_ALGOS`).
+        vec_env: this package's ``vec_env`` (the zoo's file has none: it builds a
+            ``DummyVecEnv``, or a ``SubprocVecEnv`` with ``--vec-env subproc``).
+        env_kwargs: what the zoo's ``--env-kwargs`` passes to ``gym.make``; ``config`` becomes
+            ``env_config`` (default: the env's own, ``v1`` or ``default``).
+        **extra: further agent-config keys (``eval_freq``, ``env_config_overrides``, …).
+
+    Raises:
+        ConfigError: an unknown algorithm, a zoo key without an equivalent here (wrappers,
+        callbacks, frame stacking), or a value the agent config refuses.
+    """
+    if algo not in ZOO_ALGOS:
+        raise ConfigError("algo", algo, "one of " + ", ".join(ZOO_ALGOS) + " (RL Zoo's names)")
+    bad = sorted(set(entry) - set(_ZOO_KEYS))
+    if bad:
+        raise ConfigError(f"{env_id}.{bad[0]}", entry[bad[0]], "one of " + ", ".join(_ZOO_KEYS))
+    kwargs = dict(env_kwargs or {})
+    data = {k: entry[k] for k in _ZOO_SAME if k in entry}
+    default_env = "v1" if env_id in ENV_IDS_V1 else "default"
+    data.update(algo=ZOO_ALGOS[algo], env_id=env_id, vec_env=vec_env, env_kwargs=kwargs)
+    data["env_config"] = kwargs.pop("config", default_env)
+    if "policy_kwargs" in entry:
+        data["policy_kwargs"] = _zoo_literal(f"{env_id}.policy_kwargs", entry["policy_kwargs"])
+    norm = _zoo_literal(f"{env_id}.normalize", entry.get("normalize", False))
+    if isinstance(norm, Mapping) and "gamma" in entry:  # the zoo: "the same discount factor"
+        norm = {**norm, "gamma": entry["gamma"]}
+    data["normalize"] = norm
+    return validate_agent_config({**data, **extra}, file=f"RL Zoo entry {env_id}")

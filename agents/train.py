@@ -16,6 +16,11 @@ every evaluation scores the same episodes (with ``n_eval_envs = n_eval_episodes`
 from the evaluation seeds, so ``best_model.zip`` is never selected on the episodes it is
 finally evaluated on. Torch, NumPy and ``random`` are seeded with ``seed``.
 
+Vector env (``vec_env``), training and validation alike, under a ``VecMonitor``: ``subproc``,
+one process per worker (in-process for one); ``batched`` (v1 ids), bare ``TrackMaintenanceEnvV1``
+(numerics from the id) in this process under :class:`~track_env.env.batched.BatchedVecEnvV1`:
+the surrogate's network runs once per round of passes for all workers, not once per pass.
+
 Normalisation. The training ``VecNormalize`` updates its running statistics; the evaluation
 one (``training=False``, ``norm_reward=False``) gets a copy of them before every evaluation
 and never updates them. Evaluation returns are raw (unnormalised) rewards.
@@ -40,9 +45,11 @@ import gymnasium as gym
 import track_env  # noqa: F401  (registers the environment ids)
 from agents.callbacks import make_callbacks
 from agents.config import (
+    ACTIVATIONS,
     AgentConfig,
     agent_config_path,
     build_env_config,
+    env_numerics,
     load_agent_config,
     validate_agent_config,
 )
@@ -59,11 +66,15 @@ from agents.run_folder import (
 )
 from agents.seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, train_seeds, validation_seeds
 from track_env.env.config import EnvConfig
+from track_env.env.config_v1 import EnvConfigV1
+from track_env.env.environment_v1 import TrackMaintenanceEnvV1
 from track_env.physics.validation import ConfigError
 
 __all__ = ["FORKSERVER_PRELOAD", "train"]
 
 log = logging.getLogger(__name__)
+
+AnyEnvConfig = EnvConfig | EnvConfigV1  # of a v0 or a v1 id (agents.config.build_env_config)
 
 SEEDING = (
     f"training worker w reset once with seed*{TRAIN_SEED_STRIDE}+w (again on resume); "
@@ -80,22 +91,31 @@ FORKSERVER_PRELOAD = ("__main__", "stable_baselines3.common.vec_env.subproc_vec_
 # --------------------------------------------------------------------------------------------
 
 
-def _make_env(env_id: str, env_config: EnvConfig, env_kwargs: dict[str, Any]) -> gym.Env:
+def _make_env(env_id: str, env_config: AnyEnvConfig, env_kwargs: dict[str, Any]) -> gym.Env:
     # a worker process unpickles this function, importing this module and so track_env
     return gym.make(env_id, config=env_config, **env_kwargs)
 
 
-def _vec_env(cfg: AgentConfig, env_config: EnvConfig, n: int) -> Any:
-    """``n`` workers (``SubprocVecEnv``; in-process for ``n = 1``) under a ``VecMonitor``.
+def _make_bare_v1(env_id: str, env_config: EnvConfigV1, env_kwargs: dict) -> TrackMaintenanceEnvV1:
+    """A v1 env without gym's wrappers (``BatchedVecEnvV1`` drives its step as a generator)."""
+    return TrackMaintenanceEnvV1(config=env_config, numerics=env_numerics(env_id), **env_kwargs)
 
-    The start method is SB3's default (``forkserver`` where available, else ``spawn``).
-    Preloading the heavy imports into the forkserver only takes effect if it has not been
-    started yet in this process.
+
+def _vec_env(cfg: AgentConfig, env_config: AnyEnvConfig, n: int) -> Any:
+    """``n`` workers under a ``VecMonitor``, as ``cfg.vec_env`` says (module docstring).
+
+    ``subproc`` starts SB3's default (``forkserver`` where available, else ``spawn``); the
+    forkserver preload only takes effect if it has not been started yet in this process.
     """
     import multiprocessing as mp  # noqa: PLC0415
 
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor  # noqa: PLC0415
 
+    if cfg.vec_env == "batched":
+        from track_env.env.batched import BatchedVecEnvV1  # noqa: PLC0415
+
+        bare = functools.partial(_make_bare_v1, cfg.env_id, env_config, dict(cfg.env_kwargs))
+        return VecMonitor(BatchedVecEnvV1([bare] * n))
     fns: list[Callable[[], Any]] = [
         functools.partial(_make_env, cfg.env_id, env_config, dict(cfg.env_kwargs))
     ] * n
@@ -110,14 +130,8 @@ def _vec_env(cfg: AgentConfig, env_config: EnvConfig, n: int) -> Any:
 def _policy_kwargs(cfg: AgentConfig) -> dict[str, Any]:
     from torch import nn  # noqa: PLC0415
 
-    classes = {
-        "tanh": nn.Tanh,
-        "relu": nn.ReLU,
-        "elu": nn.ELU,
-        "leaky_relu": nn.LeakyReLU,
-        "gelu": nn.GELU,
-        "silu": nn.SiLU,
-    }
+    torch_classes = (nn.Tanh, nn.ReLU, nn.ELU, nn.LeakyReLU, nn.GELU, nn.SiLU)
+    classes = dict(zip(ACTIVATIONS, torch_classes, strict=True))  # in ACTIVATIONS' order
     kwargs = copy.deepcopy(dict(cfg.policy_kwargs))
     if "activation_fn" in kwargs:
         kwargs["activation_fn"] = classes[kwargs["activation_fn"]]
@@ -161,7 +175,7 @@ class _Plan:
     settings: RunSettings
     saved: dict[str, Any] | None  # run.json of the run being resumed (None: fresh run)
     checkpoint: tuple[int, Path, Path | None] | None
-    env_config: EnvConfig
+    env_config: AnyEnvConfig
 
 
 def _config(
@@ -175,9 +189,11 @@ def _config(
 
 
 def _check_same_run(
-    saved: dict[str, Any], cfg: AgentConfig, env: EnvConfig, seed: int, out: Path
+    saved: dict[str, Any], cfg: AgentConfig, env: AnyEnvConfig, seed: int, out: Path
 ) -> None:
-    differ = settings_differ(saved, cfg.to_dict(), dataclasses.asdict(env))
+    # today's defaults filled in: a key added since (vec_env) must not make old runs differ
+    filled = validate_agent_config(saved["config"], file=str(out / RUN_JSON)).to_dict()
+    differ = settings_differ({**saved, "config": filled}, cfg.to_dict(), dataclasses.asdict(env))
     if saved.get("seed") != seed:
         differ.append("seed")
     if differ:
