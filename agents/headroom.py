@@ -149,7 +149,9 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
         ``label``, ``family``, ``kind``, ``params``, ``seed``, ``env`` (:meth:`EnvSpecV1.key`),
         ``total_cost`` (sum of the :data:`COST_TERMS`), ``costs`` (every ``cost_*`` key),
         ``return``, ``steps``, ``years`` (elapsed at the end), ``possessions``, ``inspections``,
-        ``safety_end`` (ended before the horizon by the safety limit), ``wall_s``.
+        ``safety_end`` (ended before the horizon by the safety limit), ``wall_s``; on a
+        plug-in pass model (the surrogate) also ``pass_model`` (its surrogate / fallback
+        counts).
     """
     t0 = time.perf_counter()
     env = env_spec.make()
@@ -171,9 +173,10 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
         for key, value in info.items():
             if key.startswith("cost_") and np.isscalar(value):
                 costs[key] = costs.get(key, 0.0) + float(value)
+    stats = getattr(base.sim.pass_model, "stats", None)  # surrogate / fallback counts
     env.close()
     years = float(info.get("years", math.nan))
-    return {
+    record = {
         "label": plan.label,
         "family": plan.family,
         "kind": plan.kind,
@@ -190,6 +193,9 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
         "safety_end": bool(costs.get("cost_safety", 0.0) > 0.0),
         "wall_s": time.perf_counter() - t0,
     }
+    if stats is not None:
+        record["pass_model"] = stats()
+    return record
 
 
 def _run_task(task: tuple[Plan, int, EnvSpecV1]) -> dict[str, Any]:

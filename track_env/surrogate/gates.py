@@ -14,11 +14,15 @@ Two gates judge the surrogate where it is used rather than pass by pass:
   of tuned rules on the fast and the surrogate environment within :data:`RETURN_TOLERANCE`;
   its criterion, :func:`compare_returns`, is here so both gates share one definition.
 
-Relative difference (:func:`relative_difference`): (surrogate − physics) / max(|physics|, floor).
-The floors (:data:`SETTLEMENT_FLOOR_MM`, :data:`GAP_FLOOR_MM`) make a physics value of ~0 (the
-flat track has no gap and ~0 differential settlement) judged by an absolute error instead:
-0.1 mm is the loop's own settlement step (``longterm.loop.threshold_mm``), below which the
-loop does not resolve a difference, and a fifth of the fastener's 0.5 mm re-shim resolution.
+Criterion (as :func:`track_env.physics.indices.within_fidelity` for fast vs full): a figure
+meets its gate when |surrogate − physics| ≤ max(tolerance · |physics|, floor), with an absolute
+floor where the physics value can be ~0 (the flat track has no gap and ~0.01 mm differential
+settlement). The gated value is the relative difference with the floor,
+(surrogate − physics) / max(|physics|, floor / tolerance) (:func:`relative_difference`), met when
+its magnitude is ≤ the tolerance — the same test. Floors (:data:`SETTLEMENT_FLOOR_MM`,
+:data:`GAP_FLOOR_MM`): 0.1 mm, the loop's own settlement step (``longterm.loop.threshold_mm``,
+below which the loop does not resolve a difference); they act only where 5 % of the physics
+value is below 0.1 mm, i.e. below 2 mm.
 
 Results are written one JSON line per scenario as it finishes; a rerun skips the scenarios the
 file already holds for the same settings (years, weights digest) and refuses a file of other
@@ -65,14 +69,14 @@ RETURN_TOLERANCE = 0.05
 """Issue 10: mean episode returns within 5 % of the physics environment."""
 
 SETTLEMENT_FLOOR_MM = 0.1
-"""mm: least denominator of the settlement's relative difference (the loop's settlement step)."""
+"""mm: absolute tolerance of the final maximum settlement (the loop's settlement step)."""
 
 GAP_FLOOR_MM = 0.1
-"""mm: least denominator of the gap's relative difference (flat track: gap 0)."""
+"""mm: absolute tolerance of the final maximum gap (flat track: gap 0)."""
 
 RETURN_FLOOR = 1e-3
-"""Reward units: least denominator of a return's relative difference (10 cost units at the v1
-reward scale 1e-4, ~1e-4 of a typical 30-year life-cycle cost; only a return of ~0 meets it)."""
+"""Reward units: absolute tolerance of a mean return (10 cost units at the v1 reward scale
+1e-4, ~1e-4 of a typical 30-year life-cycle cost of ~10⁵; it acts only on returns of ~0)."""
 
 PHYSICS_NUMERICS = "fast"
 SURROGATE_NUMERICS = "surrogate"
@@ -114,11 +118,25 @@ def gate_entry(value: float, limit: float) -> dict[str, float | bool]:
 def compare_quantity(
     physics: float, surrogate: float, floor: float, limit: float = LONGTERM_TOLERANCE
 ) -> dict[str, float | bool]:
-    """One figure of both runs: their values, relative difference, floor, limit and met."""
-    rel = relative_difference(surrogate, physics, floor)
+    """One figure of both runs, judged by |Δ| ≤ max(limit · |physics|, floor).
+
+    Args:
+        physics: the physics' value.
+        surrogate: the surrogate's value.
+        floor: absolute tolerance, in the values' unit (> 0).
+        limit: relative tolerance (> 0).
+
+    Returns:
+        ``physics``, ``surrogate``, ``abs_diff`` (surrogate − physics), ``rel_diff`` (the
+        gated value: Δ / max(|physics|, floor / limit)), ``floor``, ``limit``, ``met``.
+    """
+    if not (limit > 0.0 and floor > 0.0):
+        raise ValueError(f"limit = {limit!r}, floor = {floor!r}; allowed: both > 0")
+    rel = relative_difference(surrogate, physics, floor / limit)
     return {
         "physics": float(physics),
         "surrogate": float(surrogate),
+        "abs_diff": float(surrogate - physics),
         "rel_diff": rel,
         "floor": float(floor),
         **{k: v for k, v in gate_entry(rel, limit).items() if k != "value"},
@@ -158,12 +176,13 @@ def compare_returns(
         physics: returns on the physics env, one per seed.
         surrogate: returns on the surrogate env, the same seeds in the same order.
         limit: the gate on the relative difference of the mean returns.
-        floor: least denominator (reward units).
+        floor: absolute tolerance of the mean return (reward units).
 
     Returns:
-        ``n``, ``mean_physics``, ``mean_surrogate``, ``rel_diff`` (of the means; the gated
-        figure), ``paired_rel_diff_mean`` and ``paired_rel_diff_max_abs`` (per seed
-        (R_sur − R_phys) / max(|R_phys|, floor)), ``limit``, ``met``.
+        ``n``, ``mean_physics``, ``mean_surrogate``, ``rel_diff`` (of the means, the gated
+        figure: Δ / max(|mean_physics|, floor / limit)), ``paired_rel_diff_mean`` and
+        ``paired_rel_diff_max_abs`` (per seed, the same with R_sur and R_phys of that seed),
+        ``limit``, ``met``.
 
     Raises:
         ValueError: empty or unequal-length inputs.
@@ -174,8 +193,11 @@ def compare_returns(
         raise ValueError(
             f"returns: {p.size} physics and {s.size} surrogate; allowed: the same seeds (≥ 1)"
         )
-    paired = np.array([relative_difference(b, a, floor) for a, b in zip(p, s, strict=True)])
-    rel = relative_difference(float(s.mean()), float(p.mean()), floor)
+    if not (limit > 0.0 and floor > 0.0):
+        raise ValueError(f"limit = {limit!r}, floor = {floor!r}; allowed: both > 0")
+    least = floor / limit
+    paired = np.array([relative_difference(b, a, least) for a, b in zip(p, s, strict=True)])
+    rel = relative_difference(float(s.mean()), float(p.mean()), least)
     return {
         "n": int(p.size),
         "mean_physics": float(p.mean()),
