@@ -26,6 +26,8 @@ import numpy as np
 import track_env  # noqa: F401  (registers the ids)
 
 TARGET_FAST_S = 0.2
+TARGET_SPEEDUP = 25.0
+"""Issue 10: the surrogate env's steps/s over the physics-fast env's, on the same 2 cores."""
 
 
 def per_step(env_id: str, steps: int, seed: int, random_actions: bool) -> dict[str, float]:
@@ -71,8 +73,13 @@ def static_solves_per_step(steps: int) -> dict[str, float]:
     return {k: v / steps for k, v in calls.items()}
 
 
-def vec_throughput(workers: int, steps: int, env_id: str = "TrackMaintenanceFast-v0") -> float:
-    """Environment steps per second of ``env_id`` (do nothing) with ``workers`` subprocesses."""
+def vec_throughput(
+    workers: int,
+    steps: int,
+    env_id: str = "TrackMaintenanceFast-v0",
+    random_actions: bool = False,
+) -> float:
+    """Environment steps per second of ``env_id`` with ``workers`` subprocesses (SB3)."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     def make():
@@ -84,9 +91,12 @@ def vec_throughput(workers: int, steps: int, env_id: str = "TrackMaintenanceFast
         vec.reset()
         zeros = np.zeros((workers, *vec.action_space.shape), dtype=np.int64)
         vec.step(zeros)
+        rng = np.random.default_rng(0)
+        nvec = vec.action_space.nvec
         t0 = time.perf_counter()
         for _ in range(steps):
-            vec.step(zeros)
+            action = rng.integers(0, nvec, size=(workers, *nvec.shape)) if random_actions else zeros
+            vec.step(action)
         return steps * workers / (time.perf_counter() - t0)
     finally:
         vec.close()
@@ -123,6 +133,70 @@ def batched_throughput(n_envs: int, steps: int, random_actions: bool) -> dict[st
     return out
 
 
+def _surrogate_worker(args: tuple[int, int, bool, int]) -> tuple[float, float, dict]:
+    """One process: a ``BatchedVecEnvV1`` of n surrogate envs; (steps, seconds, pass counts)."""
+    n_envs, steps, random_actions, seed = args
+    from track_env.env.batched import BatchedVecEnvV1  # noqa: PLC0415
+    from track_env.env.environment_v1 import TrackMaintenanceEnvV1  # noqa: PLC0415
+
+    vec = BatchedVecEnvV1(
+        [
+            lambda: TrackMaintenanceEnvV1(numerics="surrogate", observation_mode="flat")
+            for _ in range(n_envs)
+        ]
+    )
+    vec.seed(seed)
+    vec.reset()
+    rng = np.random.default_rng(seed)
+    nvec = vec.action_space.nvec
+    zeros = np.zeros((n_envs, *nvec.shape), dtype=np.int64)
+    vec.step(zeros)  # the network's first call outside the timing
+    counts = {"surrogate": 0, "fallback": 0}
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        action = rng.integers(0, nvec, size=(n_envs, *nvec.shape)) if random_actions else zeros
+        _, _, dones, infos = vec.step(action)
+        for done, info in zip(dones, infos, strict=True):
+            if done:  # the finished episode's pass model is gone after the auto-reset
+                for k in counts:
+                    counts[k] += info["pass_model"][k]
+    seconds = time.perf_counter() - t0
+    for env in vec.envs:
+        for k in counts:
+            counts[k] += env.sim.pass_model.counts[k]
+    vec.close()
+    return steps * n_envs, seconds, counts
+
+
+def surrogate_speedup(steps: int, n_envs: int, random_actions: bool) -> dict[str, float]:
+    """Steps/s of the surrogate env (batched, 2 processes) over physics fast (2 workers).
+
+    Both run whole 30-year episodes (auto-reset), so the first epochs, which hold most of
+    the settlement iterations, weigh as they do in training. Physics: ``SubprocVecEnv`` with
+    2 workers of ``TrackMaintenanceFast-v1``; surrogate: 2 processes, each a
+    ``BatchedVecEnvV1`` of ``n_envs`` ``TrackMaintenanceSurrogate-v1`` envs (one network
+    call per round of passes), throughputs added.
+    """
+    from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
+
+    physics = vec_throughput(2, steps, "TrackMaintenanceFast-v1", random_actions)
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        parts = list(
+            pool.map(_surrogate_worker, [(n_envs, steps, random_actions, s) for s in (0, 1)])
+        )
+    surrogate = sum(p[0] / p[1] for p in parts)
+    fallback = sum(p[2]["fallback"] for p in parts)
+    passes = sum(p[2]["surrogate"] for p in parts) + fallback
+    return {
+        "physics_fast_steps_per_s_2_workers": physics,
+        "surrogate_steps_per_s_2_processes": surrogate,
+        "surrogate_speedup": surrogate / physics,
+        "envs_per_process": n_envs,
+        "steps_per_env": steps,
+        "fallback_share": fallback / passes if passes else 0.0,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=40)
@@ -130,8 +204,24 @@ def main() -> None:
     parser.add_argument(
         "--v1-steps", type=int, default=60, help="v1 steps per run (60 = one 30-year episode)"
     )
+    parser.add_argument(
+        "--speedup-steps", type=int, default=120, help="steps per env for surrogate_speedup"
+    )
+    parser.add_argument("--speedup-envs", type=int, default=16, help="envs per process")
+    parser.add_argument(
+        "--only-speedup", action="store_true", help="time only the surrogate against physics"
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    speedup = {
+        "surrogate_do_nothing": surrogate_speedup(args.speedup_steps, args.speedup_envs, False),
+        "surrogate_random": surrogate_speedup(args.speedup_steps, args.speedup_envs, True),
+        "surrogate_target_speedup": TARGET_SPEEDUP,
+    }
+    if args.only_speedup:
+        json.dump(speedup, sys.stdout, indent=2)
+        print()
+        return
     gym.make("TrackMaintenanceFast-v0").reset(seed=0)  # compile
     out = {
         "fast_do_nothing": per_step("TrackMaintenanceFast-v0", args.steps, 0, False),
@@ -153,6 +243,7 @@ def main() -> None:
         "v1_fast_batched_random_2_envs": batched_throughput(2, args.v1_steps, True),
         "target_fast_s_per_step": TARGET_FAST_S,
     }
+    out.update(speedup)
     out["fast_meets_target"] = out["fast_random"]["median_s"] <= TARGET_FAST_S
     out["v1_fast_meets_target"] = out["v1_fast_do_nothing"]["median_s"] <= TARGET_FAST_S
     if args.json:

@@ -31,6 +31,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=TrainParams.epochs)
     parser.add_argument("--minutes", type=float, default=TrainParams.minutes)
     parser.add_argument("--width", type=int, default=TrainParams.width)
+    parser.add_argument(
+        "--dilations",
+        default=",".join(str(d) for d in TrainParams.dilations),
+        help="one residual block per comma-separated dilation",
+    )
     parser.add_argument("--batch", type=int, default=TrainParams.batch)
     parser.add_argument("--lr", type=float, default=TrainParams.lr)
     parser.add_argument("--seed", type=int, default=TrainParams.seed)
@@ -54,6 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         batch=args.batch,
         lr=args.lr,
         width=args.width,
+        dilations=tuple(int(d) for d in args.dilations.split(",")),
         seed=args.seed,
         threads=args.threads,
     )

@@ -209,9 +209,16 @@ def cycles_for_increment(
     returned when the target lies outside [lo, hi].
     """
     base = columns.settlement(strain)
+    # the equivalent cycles of the strain reached do not depend on ΔN: computed once (the same
+    # operations as strain_after, so the result is bit for bit the same, ~2× faster)
+    positive = rate > 0.0
+    safe = np.where(positive, rate, 1.0)
+    n_eq = np.where(positive, (strain / safe) ** (1.0 / columns.b), 0.0)
 
     def largest(cycles: float) -> float:
-        return float(np.max(columns.settlement(columns.strain_after(strain, rate, cycles)) - base))
+        new = rate * (n_eq + cycles) ** columns.b
+        after = np.where(positive, np.maximum(new, strain), strain)
+        return float(np.max(columns.settlement(after) - base))
 
     if largest(lo) >= target:
         return lo

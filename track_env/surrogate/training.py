@@ -22,7 +22,7 @@ import torch
 
 from track_env.io.results import atomic_write_json, git_commit
 from track_env.surrogate.dataset import load_shards, read_manifest
-from track_env.surrogate.features import Grid, encode_inputs, encode_targets
+from track_env.surrogate.features import WHEEL, Grid, encode_inputs, encode_targets
 from track_env.surrogate.fidelity import fidelity_report
 from track_env.surrogate.network import PassNet, save_weights
 
@@ -32,6 +32,16 @@ TEST, VALIDATION = 0, 1
 PROFILE_WEIGHTS = (1.0, 3.0, 0.5, 0.5, 1.0, 0.5)
 """Loss weight per target profile: the driving stress (amplitude) counts 3×."""
 SCALAR_WEIGHT = 1.0
+RELATIVE_STRESS_WEIGHT = 30.0
+"""Weight of the driving stress's squared relative L2 error per pass (the gate's measure)."""
+RELATIVE_SCALAR_WEIGHT = 10.0
+"""Weight of the vehicle extremes' squared relative errors (the gates' measures)."""
+STRESS_FLOOR_SCALED = 0.1
+"""Scaled pressure (1 kPa) under which the RMS stress of a pass counts as this (as fidelity)."""
+UNLOADING_FLOOR_SCALED = 0.11
+"""Scaled force (1.1 kN, unloading rate 0.02) under which the unloading counts as this."""
+ACCELERATION_FLOOR = 0.05
+"""m/s² under which the car-body acceleration counts as this in the relative loss."""
 
 
 @dataclass(frozen=True)
@@ -106,10 +116,28 @@ def load_arrays(folder: str | Path, grid: Grid, preset: str = "fast") -> Arrays:
     return Arrays(grid, x, profiles, scalars, raw, split_of(d["episode"]))
 
 
-def _loss(net, xb, pb, sb, mask, weights) -> torch.Tensor:
+def _loss(net, xb, pb, sb, mask, weights, p0_scaled: float) -> torch.Tensor:
+    """Squared errors of the scaled targets, plus the gates' relative errors.
+
+    The gates judge the driving-stress profile by its relative L2 error per pass and the
+    vehicle extremes relative to their size, so a plain MSE (dominated by the deepest gaps)
+    under-weights the ordinary passes; the relative terms weigh them as the gates do.
+    """
     prof, scal = net(xb, mask)
     err = (prof - pb)[:, :, mask] ** 2
-    return (err.mean(dim=(0, 2)) * weights).sum() + SCALAR_WEIGHT * ((scal - sb) ** 2).mean()
+    loss = (err.mean(dim=(0, 2)) * weights).sum() + SCALAR_WEIGHT * ((scal - sb) ** 2).mean()
+    amp_p, amp_t = prof[:, 1][:, mask], pb[:, 1][:, mask]
+    norm = (amp_t**2).sum(dim=1) + amp_t.shape[1] * STRESS_FLOOR_SCALED**2
+    loss = loss + RELATIVE_STRESS_WEIGHT * (((amp_p - amp_t) ** 2).sum(dim=1) / norm).mean()
+    size = torch.stack(
+        [
+            p0_scaled + sb[:, 0],  # the peak wheel force itself
+            sb[:, 1].abs().clamp(min=UNLOADING_FLOOR_SCALED),  # the unloading
+            sb[:, 2].abs().clamp(min=ACCELERATION_FLOOR),
+        ],
+        dim=1,
+    )
+    return loss + RELATIVE_SCALAR_WEIGHT * (((scal - sb) / size) ** 2).mean()
 
 
 def train(
@@ -142,6 +170,7 @@ def train(
         best = (float(state["best_loss"]), state["best_net"])
     mask = torch.as_tensor(data.grid.in_window)
     weights = torch.tensor(PROFILE_WEIGHTS)
+    p0 = data.grid.static_wheel_load / WHEEL
     tr = np.flatnonzero(data.split == 2)
     va = np.flatnonzero(data.split == VALIDATION)
     X, P, S = (torch.as_tensor(a) for a in (data.x, data.profiles, data.scalars))
@@ -162,27 +191,18 @@ def train(
                     0.01 + 0.99 * 0.5 * (1 + math.cos(math.pi * step / total))
                 )
             idx = order[k * params.batch : (k + 1) * params.batch]
-            loss = _loss(net, X[idx], P[idx], S[idx], mask, weights)
+            loss = _loss(net, X[idx], P[idx], S[idx], mask, weights, p0)
             opt.zero_grad()
             loss.backward()
             opt.step()
-            run += float(loss) * len(idx)
+            run += float(loss.detach()) * len(idx)
         net.eval()
         with torch.no_grad():
-            val = sum(
-                float(
-                    _loss(
-                        net,
-                        X[va[i : i + 512]],
-                        P[va[i : i + 512]],
-                        S[va[i : i + 512]],
-                        mask,
-                        weights,
-                    )
-                )
-                * len(va[i : i + 512])
-                for i in range(0, len(va), 512)
-            ) / max(len(va), 1)
+            val = 0.0
+            for i in range(0, len(va), 512):
+                rows = va[i : i + 512]
+                val += float(_loss(net, X[rows], P[rows], S[rows], mask, weights, p0)) * len(rows)
+            val /= max(len(va), 1)
         history.append({"epoch": epoch + 1, "train_loss": run / len(tr), "val_loss": val})
         if val < best[0]:
             best = (val, {k: v.clone() for k, v in net.state_dict().items()})
