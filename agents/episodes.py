@@ -39,6 +39,7 @@ __all__ = [
     "EpisodeResult",
     "RuleSpec",
     "Task",
+    "load_model_cached",
     "normalise_spec",
     "run_task",
 ]
@@ -187,7 +188,11 @@ _MODELS: dict[tuple[str, float], SavedPolicy] = {}
 """Models loaded in this process, by (path, modification time)."""
 
 
-def _load_model(path: str) -> SavedPolicy:
+def load_model_cached(path: str) -> SavedPolicy:
+    """A saved model (:func:`agents.policy.load_policy`), loaded once per process and file version.
+
+    Torch runs on one thread: one process per core, and results independent of threads.
+    """
     key = (path, os.path.getmtime(path))
     if key not in _MODELS:
         import torch  # noqa: PLC0415
@@ -241,7 +246,7 @@ def _accepts_masks(policy: Any) -> bool:
 def _resolve(spec: Any, env_factory: Callable[..., Any]) -> tuple[Any, Any]:
     """(policy, env) for one episode."""
     if isinstance(spec, str):
-        policy = _load_model(spec)
+        policy = load_model_cached(spec)
         return policy, env_factory(observation_mode=policy.observation_mode)
     env = env_factory(observation_mode="dict")
     horizon = env.unwrapped.env_config.horizon_years

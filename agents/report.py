@@ -3,7 +3,11 @@
 :class:`EvaluationResults` holds every policy's episodes on the same seeds and gives the mean
 and 95 % confidence interval (Student t) per policy and metric as a Markdown table or CSV;
 :func:`write_outputs` writes them, the episodes, the run's metadata and the figures
-(:mod:`agents.plots`) into a folder.
+(:mod:`agents.plots`) into a folder (the v0 env).
+
+For the v1 env (:mod:`agents.evaluate_v1`, episode records as dicts), :func:`summarise_v1`
+gives each policy's life-cycle cost and its paired difference to a reference policy,
+:func:`paired_table` prints it and :func:`write_outputs_v1` writes the files.
 """
 
 from __future__ import annotations
@@ -19,10 +23,19 @@ import numpy as np
 
 from agents import plots
 from agents.episodes import METRICS, EpisodeResult
-from agents.stats import MetricSummary, format_value
+from agents.stats import MetricSummary, format_value, paired_difference
 from track_env.io.results import atomic_write_json
 
-__all__ = ["TABLE_METRICS", "EvaluationResults", "write_outputs"]
+__all__ = [
+    "EPISODE_COLUMNS_V1",
+    "TABLE_METRICS",
+    "EvaluationResults",
+    "episodes_csv_v1",
+    "paired_table",
+    "summarise_v1",
+    "write_outputs",
+    "write_outputs_v1",
+]
 
 TABLE_METRICS = (
     "return",
@@ -182,3 +195,158 @@ def write_outputs(
     paths.append(results.plot_comparison(out / "comparison.png"))
     paths.append(results.plot_interventions(out / "interventions.png", plot_policy, plot_seed))
     return paths
+
+
+# --------------------------------------------------------------------------------------------
+# v1: records (agents.evaluate_v1.run_episode_v1), paired against a reference
+# --------------------------------------------------------------------------------------------
+
+EPISODE_COLUMNS_V1 = (
+    "total_cost",
+    "return",
+    "steps",
+    "years",
+    "possessions",
+    "inspections",
+    "invalid_actions",
+    "safety_end",
+    "wall_s",
+)
+"""Per-episode columns of ``episodes.csv`` (v1), after ``policy, seed``; then the cost terms."""
+
+
+def _ci(values: Sequence[float]) -> dict[str, float | int | None]:
+    s = MetricSummary.of(values)
+    fin = {k: (v if np.isfinite(v) else None) for k, v in (("std", s.std), ("ci95", s.half_width))}
+    return {"mean": s.mean, **fin, "n": s.n}
+
+
+def summarise_v1(
+    records: Sequence[Mapping[str, Any]],
+    labels: Sequence[str],
+    seeds: Sequence[int],
+    reference: str,
+    *,
+    bootstrap: int = 10_000,
+) -> dict[str, Any]:
+    """Per policy: life-cycle cost and other figures, and the paired difference to ``reference``.
+
+    Args:
+        records: episode records, one per (label, seed) at least for these.
+        labels: the policies, in table order.
+        seeds: the seeds (the same for every policy: the pairs).
+        reference: the label every policy is compared with (the best tuned rule).
+        bootstrap: resamples of the paired bootstrap CI (seeded; 0: none).
+
+    Returns:
+        JSON-ready: ``reference``, ``seeds``, ``policies`` (label → ``total_cost``, ``return``,
+        ``wall_s`` as mean/std/ci95/n; ``possessions``, ``inspections``, ``invalid_actions``
+        means; ``safety_ends`` count; ``costs`` term means; ``paired``: the
+        :class:`~agents.stats.PairedSummary` of total cost vs the reference, ``None`` for
+        the reference itself).
+
+    Raises:
+        ValueError: ``reference`` not among ``labels``, or a missing (label, seed) episode.
+    """
+    if reference not in labels:
+        raise ValueError(f"reference = {reference!r}; allowed: one of {', '.join(labels)}")
+    by = {(r["label"], int(r["seed"])): r for r in records}
+    missing = [(p, s) for p in labels for s in seeds if (p, int(s)) not in by]
+    if missing:
+        raise ValueError(f"no episode of {missing[0][0]!r} on seed {missing[0][1]}")
+    per = {p: [by[(p, int(s))] for s in seeds] for p in labels}
+    ref_cost = [r["total_cost"] for r in per[reference]]
+    out: dict[str, Any] = {}
+    for p, recs in per.items():
+        cost = [r["total_cost"] for r in recs]
+        terms = sorted({k for r in recs for k in r["costs"]})
+        paired = None
+        if p != reference:
+            paired = paired_difference(cost, ref_cost, bootstrap=bootstrap).to_json()
+        out[p] = {
+            "total_cost": _ci(cost),
+            "return": _ci([r["return"] for r in recs]),
+            "wall_s": _ci([r["wall_s"] for r in recs]),
+            **{k: float(np.mean([r[k] for r in recs])) for k in _MEANS_V1},
+            "safety_ends": int(sum(bool(r["safety_end"]) for r in recs)),
+            "costs": {k: float(np.mean([r["costs"].get(k, 0.0) for r in recs])) for k in terms},
+            "paired": paired,
+        }
+    return {"reference": reference, "seeds": [int(s) for s in seeds], "policies": out}
+
+
+_MEANS_V1 = ("possessions", "inspections", "invalid_actions", "steps", "years")
+
+
+def _pm(mean: float, half: float | None) -> str:
+    return format_value(mean) + ("" if half is None else f" ± {format_value(half)}")
+
+
+def paired_table(summary: Mapping[str, Any]) -> str:
+    """A Markdown table of :func:`summarise_v1`: cost, paired Δ to the reference and its CIs."""
+    ref = summary["reference"]
+    head = (
+        "| policy | life-cycle cost | Δ vs reference (95 % t-CI) | Δ bootstrap 95 % | Δ % "
+        "| return | possessions | inspections | safety ends |"
+    )
+    lines = [head, "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for p, row in summary["policies"].items():
+        c, pr = row["total_cost"], row["paired"]
+        if pr is None:
+            delta = boot = rel = "reference"
+        else:
+            lo, hi = pr["low"], pr["high"]
+            ci = "" if lo is None else f" [{format_value(lo)}, {format_value(hi)}]"
+            delta = format_value(pr["mean_diff"]) + ci
+            b_lo, b_hi = pr["bootstrap_low"], pr["bootstrap_high"]
+            boot = "–" if b_lo is None else f"[{format_value(b_lo)}, {format_value(b_hi)}]"
+            rel = "–" if pr["relative"] is None else f"{100 * pr['relative']:+.1f} %"
+        lines.append(
+            f"| `{p}` | {_pm(c['mean'], c['ci95'])} | {delta} | {boot} | {rel} | "
+            f"{_pm(row['return']['mean'], row['return']['ci95'])} | "
+            f"{format_value(row['possessions'])} | {format_value(row['inspections'])} | "
+            f"{row['safety_ends']} |"
+        )
+    n = len(summary["seeds"])
+    lines += [
+        "",
+        f"Over {n} paired episodes (seeds {summary['seeds'][0]}…{summary['seeds'][-1]}, the "
+        f"same reset(seed) for every policy); reference `{ref}`. Cost: mean ± 95 % t half-width, "
+        "in the env config's cost unit (assumed, undiscounted); Δ = policy − reference per seed "
+        "(negative: cheaper); Δ % = mean Δ / reference mean; possessions and inspections are "
+        "means per episode; safety ends are counted.",
+    ]
+    return "\n".join(lines)
+
+
+def episodes_csv_v1(records: Sequence[Mapping[str, Any]]) -> str:
+    """Every episode as CSV: ``policy, seed``, :data:`EPISODE_COLUMNS_V1`, the cost terms."""
+    terms = sorted({k for r in records for k in r["costs"]})
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["policy", "seed", *EPISODE_COLUMNS_V1, *terms])
+    for r in records:
+        w.writerow(
+            [r["label"], r["seed"], *(repr(r[k]) for k in EPISODE_COLUMNS_V1)]
+            + [repr(r["costs"].get(k, 0.0)) for k in terms]
+        )
+    return buf.getvalue()
+
+
+def write_outputs_v1(
+    records: Sequence[Mapping[str, Any]],
+    summary: Mapping[str, Any],
+    out_dir: str | Path,
+    meta: Mapping[str, Any] | None = None,
+) -> list[Path]:
+    """Write ``summary.json`` (summary + ``meta``, strict JSON), ``table.md``, ``episodes.csv``.
+
+    The episodes themselves (``episodes.jsonl``) are written as they finish by
+    :func:`agents.evaluate_v1.evaluate_v1`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.md").write_text(paired_table(summary) + "\n", encoding="utf-8")
+    (out / "episodes.csv").write_text(episodes_csv_v1(records), encoding="utf-8")
+    atomic_write_json(out / "summary.json", {**summary, "run": dict(meta or {})})
+    return [out / "summary.json", out / "table.md", out / "episodes.csv"]

@@ -1,4 +1,7 @@
-"""``track-env evaluate`` and ``track-env tune-rules``: policies on seeded episodes."""
+"""``track-env evaluate`` and ``track-env tune-rules``: policies on seeded episodes.
+
+The v0 env runs here; a v1 ``--env-id`` hands over to :mod:`agents.cli.evaluate_v1`.
+"""
 
 from __future__ import annotations
 
@@ -25,17 +28,26 @@ def _progress(args: argparse.Namespace, total: int, desc: str) -> Any:
 
 def _add_env_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments shared by ``evaluate`` and ``tune-rules``: env, parallelism, output."""
+    from track_env.registration import ENV_IDS, ENV_IDS_V1  # noqa: PLC0415
+
+    p.add_argument(
+        "--env-id",
+        choices=(*ENV_IDS, *ENV_IDS_V1),
+        default=None,
+        help="registered env id (default: the v0 env, --numerics); a v1 id runs the v1 env "
+        "and its rules (do_nothing, schedule, condition), paired against --reference",
+    )
     p.add_argument(
         "--env-config",
-        default="default",
+        default=None,
         metavar="NAME|PATH",
-        help="environment config (configs/env; default: default)",
+        help="environment config (configs/env; default: default, or v1 for a v1 --env-id)",
     )
     p.add_argument(
         "--numerics",
         choices=("fast", "full"),
-        default="fast",
-        help="physics fidelity (default: fast)",
+        default=None,
+        help="physics fidelity of the v0 env (default: fast, or the v0 --env-id's)",
     )
     p.add_argument(
         "--years",
@@ -71,12 +83,41 @@ def _add_env_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _is_v1(args: argparse.Namespace) -> bool:
+    from track_env.registration import ENV_IDS_V1  # noqa: PLC0415
+
+    return args.env_id in ENV_IDS_V1
+
+
+def _v0_numerics(args: argparse.Namespace) -> str:
+    from track_env.registration import ENV_IDS  # noqa: PLC0415
+
+    if args.env_id is None:
+        return args.numerics or "fast"
+    if args.numerics is not None and args.numerics != ENV_IDS[args.env_id]:
+        raise UsageError(
+            f"--numerics {args.numerics}: --env-id {args.env_id} builds "
+            f"{ENV_IDS[args.env_id]!r}; leave one of them out"
+        )
+    return ENV_IDS[args.env_id]
+
+
+def _refuse_v1_options(args: argparse.Namespace, options: tuple[str, ...]) -> None:
+    """Options of the v1 path given without a v1 ``--env-id``: an error, not ignored."""
+    for opt in options:
+        value = getattr(args, opt.removeprefix("--").replace("-", "_"), None)
+        if value is not None and value is not False:  # 0 is a value given (--extend 0)
+            raise UsageError(f"argument {opt}: needs a v1 --env-id (e.g. TrackMaintenanceFast-v1)")
+
+
 def _env_factory(args: argparse.Namespace) -> Any:
     from agents.episodes import EnvFactory  # noqa: PLC0415
 
     positive_years(args.years)
     at_least(args.workers, 1, "--workers")
-    factory = EnvFactory(config=args.env_config, numerics=args.numerics, horizon_years=args.years)
+    factory = EnvFactory(
+        config=args.env_config or "default", numerics=_v0_numerics(args), horizon_years=args.years
+    )
     factory.env_config()  # a bad config name fails here, as a ConfigError
     return factory
 
@@ -91,14 +132,18 @@ def add_evaluate(subparsers: argparse._SubParsersAction) -> None:
         "s = --seed-start …), in parallel; print and write a table of mean ± 95 % CI per "
         "metric (table.md, table.csv), the episodes (episodes.csv, episodes.json) and figures "
         "(comparison.png, interventions.png). Rules by name use the parameters in "
-        "DIR/tuned_rules.json when it exists (see tune-rules), else their defaults.",
+        "DIR/tuned_rules.json (or --tuned FILE) when it exists (see tune-rules), else their "
+        "defaults. With a v1 --env-id: v1 rules, zoo:NAME and v1 models; episodes are appended "
+        "to DIR/episodes.jsonl as they finish (a rerun resumes) and DIR/summary.json pairs "
+        "every policy with --reference (mean cost difference, 95 % t and bootstrap CIs).",
     )
     p.add_argument(
         "--policies",
         required=True,
         metavar="LIST",
-        help="comma-separated: do_nothing, threshold, periodic and/or paths of saved "
-        "PPO/MaskablePPO models (.zip; a vecnormalize.pkl beside one is used)",
+        help="comma-separated: rules (v0: do_nothing, threshold, periodic; v1: do_nothing, "
+        "schedule, condition), zoo:NAME (v1: agents/zoo/NAME/model.zip) and/or paths of "
+        "saved PPO/MaskablePPO models (.zip; a vecnormalize.pkl beside one is used)",
     )
     p.add_argument(
         "--seeds",
@@ -115,6 +160,22 @@ def add_evaluate(subparsers: argparse._SubParsersAction) -> None:
         help="first evaluation seed, ≥ 100000 (below are training seeds; default: 100000)",
     )
     _add_env_arguments(p)
+    p.add_argument(
+        "--reference",
+        default=None,
+        metavar="NAME",
+        help="v1: the policy every other is paired with (mean cost difference, 95 %% CI; "
+        "default: the tuned file's best rule if among --policies, else the first policy)",
+    )
+    p.add_argument(
+        "--tuned",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="tuned-rules JSON of track-env tune-rules (default: DIR/tuned_rules.json if it "
+        "exists; given, it must exist)",
+    )
+    p.add_argument("--json", action="store_true", help="v1: print the summary as JSON")
     p.add_argument(
         "--plot-policy",
         default=None,
@@ -137,10 +198,13 @@ def _evaluation_inputs(args: argparse.Namespace) -> tuple[Any, list[int], dict[s
     from agents.seeds import evaluation_seeds  # noqa: PLC0415
 
     at_least(args.seeds, 1, "--seeds")
+    _refuse_v1_options(args, ("--reference", "--json"))
     factory = _env_factory(args)
     try:
         seeds = evaluation_seeds(args.seeds, args.seed_start)
-        tuned_path = args.out / TUNED_RULES_FILE
+        tuned_path = args.tuned or args.out / TUNED_RULES_FILE
+        if args.tuned is not None and not tuned_path.is_file():
+            raise ValueError(f"--tuned {tuned_path}: no such file")
         tuned = load_tuned_rules(tuned_path)
         policies = policies_from_names(args.policies.split(","), tuned)
     except ValueError as exc:
@@ -159,10 +223,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from agents.report import write_outputs  # noqa: PLC0415
     from track_env.io.results import git_commit  # noqa: PLC0415
 
+    if _is_v1(args):
+        from agents.cli.evaluate_v1 import cmd_evaluate_v1  # noqa: PLC0415
+
+        return cmd_evaluate_v1(args)
     factory, seeds, policies, _ = _evaluation_inputs(args)
     workers = args.workers
     print(
-        f"{len(policies)} policies × {len(seeds)} episodes, {args.numerics} numerics, "
+        f"{len(policies)} policies × {len(seeds)} episodes, {factory.numerics} numerics, "
         f"{args.backend} backend, {workers or os.cpu_count()} workers…",
         file=sys.stderr,
     )
@@ -181,7 +249,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             k: (v if isinstance(v, str) else dataclasses.asdict(v)) for k, v in policies.items()
         },
         "seeds": seeds,
-        "env": {"config": cfg.name, "numerics": args.numerics, "horizon_years": cfg.horizon_years},
+        "env": {
+            "config": cfg.name,
+            "numerics": factory.numerics,
+            "horizon_years": cfg.horizon_years,
+        },
         "backend": args.backend,
         "workers": workers,
         "wall_time_s": wall,
@@ -204,13 +276,15 @@ def add_tune_rules(subparsers: argparse._SubParsersAction) -> None:
         description="Pick the threshold and periodic rules' parameters by mean return on "
         "training episodes (seeds --train-seed-start …, all below 10000: never the "
         "evaluation seeds) over the grids of agents.tuning.DEFAULT_GRIDS; writes "
-        "DIR/tuned_rules.json, which `track-env evaluate --out DIR` then uses.",
+        "DIR/tuned_rules.json, which `track-env evaluate --out DIR` then uses. With a v1 "
+        "--env-id: the v1 rule grids (agents.tune_v1) by mean life-cycle cost, grids widened "
+        "where the best sits on an edge; episodes in DIR/tune_episodes.jsonl (resume).",
     )
     p.add_argument(
         "--rules",
-        default="threshold,periodic",
+        default=None,
         metavar="LIST",
-        help="comma-separated rules to tune (default: threshold,periodic)",
+        help="comma-separated rules to tune (default: threshold,periodic; v1: schedule,condition)",
     )
     p.add_argument(
         "--train-seeds",
@@ -227,6 +301,21 @@ def add_tune_rules(subparsers: argparse._SubParsersAction) -> None:
         help="first training seed (default: 0; all seeds must be < 10000)",
     )
     _add_env_arguments(p)
+    p.add_argument(
+        "--extend",
+        type=int,
+        default=None,
+        metavar="R",
+        help="v1: rounds of widening a grid whose best plan is on its edge (default: 2)",
+    )
+    p.add_argument(
+        "--grids",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help='v1: JSON {family: {"kind": rule, "grid": {param: [values]}}} '
+        "(default: agents.tune_v1.DEFAULT_GRIDS_V1)",
+    )
     p.set_defaults(func=_cmd_tune_rules)
 
 
@@ -243,8 +332,13 @@ def _cmd_tune_rules(args: argparse.Namespace) -> int:
     from agents.seeds import training_seeds  # noqa: PLC0415
     from agents.tuning import DEFAULT_GRIDS, tune_rules_to_file  # noqa: PLC0415
 
+    if _is_v1(args):
+        from agents.cli.evaluate_v1 import cmd_tune_rules_v1  # noqa: PLC0415
+
+        return cmd_tune_rules_v1(args)
+    _refuse_v1_options(args, ("--extend", "--grids"))
     at_least(args.train_seeds, 1, "--train-seeds")
-    kinds = [k.strip() for k in args.rules.split(",") if k.strip()]
+    kinds = [k.strip() for k in (args.rules or "threshold,periodic").split(",") if k.strip()]
     t0 = time.perf_counter()
     factory = _env_factory(args)
     try:
