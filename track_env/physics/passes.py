@@ -13,8 +13,9 @@ dynamic envelopes and indices the long-term loop and the environments read.
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
-from typing import Protocol
+from typing import Any, Protocol
 
 from track_env.physics.system import TrackCondition, TrackSystem
 from track_env.physics.validation import ConfigError
@@ -33,10 +34,15 @@ class PassModel(Protocol):
         ...
 
 
+@functools.cache
+def _plugins() -> dict[str, Any]:
+    """Registered plug-ins by name (read once per process: the scan costs ~30 ms a reset)."""
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=PASS_MODEL_GROUP)}
+
+
 def available_pass_models() -> list[str]:
     """``physics`` and the names registered in :data:`PASS_MODEL_GROUP`."""
-    names = {ep.name for ep in importlib.metadata.entry_points(group=PASS_MODEL_GROUP)}
-    return [PHYSICS, *sorted(names)]
+    return [PHYSICS, *sorted(_plugins())]
 
 
 def make_pass_model(system: TrackSystem) -> PassModel:
@@ -49,9 +55,9 @@ def make_pass_model(system: TrackSystem) -> PassModel:
     name = system.config.numerics.pass_model
     if name == PHYSICS:
         return system
-    for ep in importlib.metadata.entry_points(group=PASS_MODEL_GROUP):
-        if ep.name == name:
-            return ep.load()(system)
+    plugin = _plugins().get(name)
+    if plugin is not None:
+        return plugin.load()(system)
     raise ConfigError(
         "numerics.pass_model",
         name,
