@@ -153,3 +153,15 @@ def test_unknown_pass_model_names_the_installed_ones() -> None:
     cfg = dataclasses.replace(cfg, numerics=dataclasses.replace(cfg.numerics, pass_model="oracle"))
     with pytest.raises(ConfigError, match="physics, surrogate"):
         LongTermSimulation(cfg)
+
+
+def test_models_of_equal_grids_share_one_network_call(monkeypatch) -> None:
+    systems = [TrackSystem(load_config("cosine_l20m_a10mm", numerics="fast")) for _ in range(3)]
+    models = [SurrogatePassModel(s) for s in systems]  # three envs: three models, one grid
+    group = models[0].batch_group
+    assert all(m.batch_group is group for m in models)
+    calls = []
+    forward = group.net.forward
+    monkeypatch.setattr(group.net, "forward", lambda *a: calls.append(a[0].shape) or forward(*a))
+    group.run_batch(models, [s.condition for s in systems])
+    assert len(calls) == 1 and calls[0][0] == 3 and calls[0][2] == systems[0].layout.n_springs

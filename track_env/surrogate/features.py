@@ -114,6 +114,19 @@ class Grid:
         )
 
     @property
+    def key(self) -> tuple:
+        """Identity of the grid by value: models with equal keys share one network batch."""
+        return (
+            self.x.size,
+            float(self.x[0]),
+            self.window,
+            self.front_start,
+            self.front_end,
+            self.spring_area,
+            self.static_wheel_load,
+        )
+
+    @property
     def in_window(self) -> np.ndarray:
         """Mask of the supports inside the window."""
         w0, w1 = self.window

@@ -78,7 +78,7 @@ class SurrogateBatch:
             if model.fallback_reason(cond, static):
                 results[i] = model.physics_pass(cond)
             else:
-                pending.setdefault(id(model.grid), []).append((i, static))
+                pending.setdefault(model.grid.key, []).append((i, static))
         for items in pending.values():
             first = models[items[0][0]]
             grid = first.grid
