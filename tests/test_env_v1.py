@@ -103,6 +103,7 @@ def test_registered_ids_build_v1():
     [
         ("TrackMaintenanceFast-v1", "dict"),
         ("TrackMaintenanceFast-v1", "flat"),
+        ("TrackMaintenanceSurrogate-v1", "flat"),
         pytest.param("TrackMaintenance-v1", "dict", marks=pytest.mark.slow),
     ],
 )
@@ -441,3 +442,12 @@ def test_traffic_options_pin_without_shifting_other_draws():
         env.reset(seed=6, options={"trafic_volume_scale": 1.0})
     with pytest.raises(ConfigError, match="options"):
         env.reset(seed=6, options=[1, 2])
+
+
+def test_surrogate_id_counts_its_passes_in_info() -> None:
+    env = gym.make("TrackMaintenanceSurrogate-v1", config=short_config()).unwrapped
+    _, info = env.reset(seed=0)
+    assert info["pass_model"]["surrogate"] + info["pass_model"]["fallback"] == 1
+    _, _, _, _, info = env.step(env.action_space.sample() * 0)
+    counts = info["pass_model"]
+    assert counts["surrogate"] + counts["fallback"] == 1 + len(info["iterations"])
