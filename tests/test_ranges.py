@@ -93,6 +93,7 @@ ACCEPTED: dict[tuple[str, str, str], str] = {
 NO_PLAUSIBLE_BOUND = {
     ("IrregularitySpec", "seed"): "a random seed, not a physical quantity",
     ("SettlementSpec", "centre"): "a position; checked against the model's window instead",
+    ("NumericsParams", "audit_every"): "a count of passes between audits (0 = never), no quantity",
 }
 """Numeric fields without a plausible range → why."""
 
