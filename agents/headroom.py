@@ -39,6 +39,7 @@ from agents.rules_v1 import CAMPAIGN_INSPECT, CAMPAIGN_POSSESSION, make_rule_v1
 from agents.seeds import check_training_seeds
 
 __all__ = [
+    "CONDITION_FIXED",
     "EnvSpecV1",
     "Plan",
     "grid_plans",
@@ -49,6 +50,18 @@ __all__ = [
 
 FAMILIES = ("do_nothing", "schedule", "condition")
 """Plan families, in report order."""
+
+CONDITION_FIXED = {
+    "trigger_chord_mm": 6.0,
+    "trigger_gap_mm": 3.0,
+    "trigger_unloading": 0.6,
+    "inspection_interval_years": 5.0,
+    "work_deviation_mm": 1.5,
+    "work_gap_mm": 1.0,
+    "cooldown_years": 1.0,
+}
+"""The condition rule's parameters the headroom study and the v1 tuning hold fixed [A]
+(mm, years; the unloading rate [-]): only the ride-index and deviation triggers are tuned."""
 
 COST_TERMS = ("cost_maintenance", "cost_inspection", "cost_ride_quality", "cost_safety")
 """The env's top-level cost terms (their sum is −reward / reward_scale); the other ``cost_*``

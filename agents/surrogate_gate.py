@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.headroom import EnvSpecV1, Plan, run_plans
+from agents.headroom import CONDITION_FIXED, EnvSpecV1, Plan, run_plans
 from track_env.surrogate.gates import compare_returns, gate_entry
 
 __all__ = [
@@ -44,15 +44,9 @@ BEST_CONDITION = Plan(
         # tuned (the grid's low edge 0.7 was extended to 0.4, where the optimum stayed)
         "trigger_ride_index": 0.4,
         "trigger_deviation_mm": 8.0,
-        # fixed in the study (scripts/policy_headroom.py CONDITION_FIXED), same key order, so
-        # the label equals the study's and its fast-env episodes can be compared directly
-        "trigger_chord_mm": 6.0,
-        "trigger_gap_mm": 3.0,
-        "trigger_unloading": 0.6,
-        "inspection_interval_years": 5.0,
-        "work_deviation_mm": 1.5,
-        "work_gap_mm": 1.0,
-        "cooldown_years": 1.0,
+        # fixed in the study, same key order, so the label equals the study's and its
+        # fast-env episodes can be compared directly
+        **CONDITION_FIXED,
     },
 )
 """The headroom study's best condition-based rule (mm, years, ride index and rate [-])."""

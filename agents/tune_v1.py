@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.headroom import FAMILIES, EnvSpecV1, Plan, grid_plans, run_plans
+from agents.headroom import CONDITION_FIXED, FAMILIES, EnvSpecV1, Plan, grid_plans, run_plans
 from agents.headroom_summary import edge_params, extend_grid
 from agents.seeds import check_training_seeds
 from agents.stats import MetricSummary
@@ -45,15 +45,7 @@ TUNED_FORMAT = "tuned_rules_v1"
 EPISODES_FILE = "tune_episodes.jsonl"
 """Episode records of the tuning run, beside the tuned-rules file (resume)."""
 
-_CONDITION_FIXED: dict[str, list[Any]] = {
-    "trigger_chord_mm": [6.0],
-    "trigger_gap_mm": [3.0],
-    "trigger_unloading": [0.6],
-    "inspection_interval_years": [5.0],
-    "work_deviation_mm": [1.5],
-    "work_gap_mm": [1.0],
-    "cooldown_years": [1.0],
-}
+_CONDITION_FIXED: dict[str, list[Any]] = {k: [v] for k, v in CONDITION_FIXED.items()}
 
 DEFAULT_GRIDS_V1: dict[str, dict[str, Any]] = {
     "schedule": {

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from agents.headroom import EnvSpecV1, grid_plans, run_plans
+from agents.headroom import CONDITION_FIXED, EnvSpecV1, grid_plans, run_plans
 from agents.headroom_summary import edge_params, extend_grid, summarise
 from agents.seeds import training_seeds
 from track_env.io.results import atomic_write_json, git_commit
@@ -46,17 +46,6 @@ CONDITION_GRID = {
 }
 """Condition rule's tuned triggers [A]: ride index; measured deviation [mm]. The rest is
 :data:`CONDITION_FIXED`."""
-
-CONDITION_FIXED = {
-    "trigger_chord_mm": 6.0,
-    "trigger_gap_mm": 3.0,
-    "trigger_unloading": 0.6,
-    "inspection_interval_years": 5.0,
-    "work_deviation_mm": 1.5,
-    "work_gap_mm": 1.0,
-    "cooldown_years": 1.0,
-}
-"""Condition rule's parameters not tuned here [A] (mm, years)."""
 
 
 def _run_order(plans):
