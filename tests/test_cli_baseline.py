@@ -239,7 +239,9 @@ def test_library_refuses_too(run_dir: Path, tmp_path: Path) -> None:
 def test_sigint_ends_with_one_line_and_resumes(tmp_path: Path) -> None:
     """A real Ctrl-C in a running baseline: one line, exit 130, and --resume finishes it."""
     out = tmp_path / "run"
-    argv = [sys.executable, "-m", "track_env.cli", *_argv(out, years="0.5")]
+    # 30 years (~40 iterations after the first checkpoint): a 0.5-year run could finish on a
+    # quiet machine before the interrupt arrives
+    argv = [sys.executable, "-m", "track_env.cli", *_argv(out, years="30")]
     child = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     while not (out / "checkpoint.npz").is_file():  # interrupt mid-run, after an iteration
