@@ -1,0 +1,30 @@
+"""The committed model zoo: every entry loads from a fresh clone and plays the physics env."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("sb3_contrib")
+
+from agents.evaluate_v1 import ZOO_DIR, EnvFactoryV1, policies_from_names_v1, run_episode_v1  # noqa: E402
+
+ENTRIES = sorted(p.name for p in ZOO_DIR.iterdir() if (p / "model.zip").is_file())
+
+
+def test_the_zoo_is_not_empty_and_small() -> None:
+    assert ENTRIES
+    for name in ENTRIES:
+        folder = ZOO_DIR / name
+        assert (folder / "vecnormalize.pkl").is_file() and (folder / "model_card.md").is_file()
+        assert sum(f.stat().st_size for f in folder.iterdir()) < 2 * 2**20, name
+
+
+@pytest.mark.parametrize("name", ENTRIES)
+def test_zoo_policy_plays_a_physics_episode_with_valid_actions(name: str) -> None:
+    policies = policies_from_names_v1([f"zoo:{name}"])
+    ((label, spec),) = policies.items()
+    factory = EnvFactoryV1("TrackMaintenanceFast-v1", horizon_years=1.0)
+    record = run_episode_v1(label, spec, 100_000, factory)
+    assert record["steps"] == 2 and record["invalid_actions"] == 0
+    card = (ZOO_DIR / name / "model_card.md").read_text()
+    assert "TrackMaintenanceSurrogate-v1" in card and "TrackMaintenanceFast-v1" in card
