@@ -242,7 +242,15 @@ def test_sigint_ends_with_one_line_and_resumes(tmp_path: Path) -> None:
     # 30 years (~40 iterations after the first checkpoint): a 0.5-year run could finish on a
     # quiet machine before the interrupt arrives
     argv = [sys.executable, "-m", "track_env.cli", *_argv(out, years="30")]
-    child = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a shell's background job (`cmd &`) ignores SIGINT, and an ignored SIGINT survives exec,
+    # so Python would never raise KeyboardInterrupt: give the child the default disposition
+    child = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while not (out / "checkpoint.npz").is_file():  # interrupt mid-run, after an iteration
         assert child.poll() is None and time.monotonic() < deadline
