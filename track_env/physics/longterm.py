@@ -138,12 +138,31 @@ def driving_pressure(result: PassResult, measure: str, spring_area: float) -> np
         spring_area: area one subgrade spring stands for [m²] (force → pressure).
     """
     env = result.envelopes
+    return driving_pressure_of(
+        env["subgrade_pressure_max_Pa"],
+        env["subgrade_pressure_min_Pa"],
+        result.static.subgrade_force / spring_area,
+        measure,
+    )
+
+
+def driving_pressure_of(
+    pressure_max: np.ndarray, pressure_min: np.ndarray, static_pressure: np.ndarray, measure: str
+) -> np.ndarray:
+    """:func:`driving_pressure` from the envelopes themselves [Pa] (any leading batch shape).
+
+    Args:
+        pressure_max: largest contact pressure of the pass per spring [Pa].
+        pressure_min: smallest contact pressure of the pass per spring [Pa].
+        static_pressure: contact pressure of the track's self-weight before the pass [Pa].
+        measure: ``SettlementModelParams.stress_measure``.
+    """
     if measure == "peak":
-        stress = env["subgrade_pressure_max_Pa"]
+        stress = pressure_max
     elif measure == "above_self_weight":
-        stress = env["subgrade_pressure_max_Pa"] - result.static.subgrade_force / spring_area
+        stress = pressure_max - static_pressure
     else:
-        stress = env["subgrade_pressure_max_Pa"] - env["subgrade_pressure_min_Pa"]
+        stress = pressure_max - pressure_min
     return np.maximum(stress, 0.0)
 
 

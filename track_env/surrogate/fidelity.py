@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from track_env.physics.indices import FIDELITY_FLOORS
+from track_env.physics.longterm import driving_pressure_of
 from track_env.surrogate.features import decode_batch
 from track_env.surrogate.network import predict
 
@@ -61,17 +62,6 @@ def _summary(errors: np.ndarray) -> dict[str, float]:
     }
 
 
-def driving_stress_from(decoded: dict[str, np.ndarray], measure: str, p_static: np.ndarray):
-    """Driving stress [Pa] from decoded envelopes (as ``longterm.driving_pressure``)."""
-    if measure == "peak":
-        stress = decoded["pressure_max"]
-    elif measure == "above_self_weight":
-        stress = decoded["pressure_max"] - p_static
-    else:
-        stress = decoded["pressure_max"] - decoded["pressure_min"]
-    return np.maximum(stress, 0.0)
-
-
 def fidelity_report(net: Any, data: Any, rows: np.ndarray) -> dict[str, Any]:
     """Every error of :mod:`fidelity` on samples ``rows`` of an encoded data set.
 
@@ -88,7 +78,7 @@ def fidelity_report(net: Any, data: Any, rows: np.ndarray) -> dict[str, Any]:
     )
     mask = grid.in_window
     p_static = raw["subgrade_force"][rows] / grid.spring_area
-    stress = driving_stress_from(dec, "amplitude", p_static)
+    stress = driving_pressure_of(dec["pressure_max"], dec["pressure_min"], p_static, "amplitude")
     out: dict[str, Any] = {"samples": int(len(rows))}
     out["stress_rel_l2"] = _summary(stress_errors(stress, raw["stress"][rows], mask))
     p0 = grid.static_wheel_load

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from track_env.physics.longterm import driving_pressure
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 from track_env.physics.validation import ConfigError
 from track_env.surrogate.features import Grid, decode_batch, encode_inputs, envelopes_at
@@ -72,7 +73,7 @@ class SurrogateBatch:
     ) -> list[PassResult]:
         """The passes of ``models[i]`` on ``conditions[i]``, the network run once per grid."""
         results: list[PassResult | None] = [None] * len(models)
-        pending: dict[int, list[tuple[int, Any]]] = {}
+        pending: dict[tuple, list[tuple[int, Any]]] = {}
         for i, (model, cond) in enumerate(zip(models, conditions, strict=True)):
             static = model.system.static_state(cond)
             if model.fallback_reason(cond, static):
@@ -80,8 +81,7 @@ class SurrogateBatch:
             else:
                 pending.setdefault(model.grid.key, []).append((i, static))
         for items in pending.values():
-            first = models[items[0][0]]
-            grid = first.grid
+            grid = models[items[0][0]].grid
             statics = [s for _, s in items]
             conds = [conditions[i] for i, _ in items]
             decoded = self._predict(grid, conds, statics)
@@ -219,8 +219,6 @@ class SurrogatePassModel:
             if self.system.config.longterm
             else "amplitude"
         )
-        from track_env.physics.longterm import driving_pressure  # noqa: PLC0415
-
         s_hat = driving_pressure(result, measure, area)[None, :]
         s = driving_pressure(physics, measure, area)[None, :]
         entry = {
