@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import argparse
 
-from agents.cli import evaluate, train
+from agents.cli import evaluate, train, tune_rules
 
 __all__ = ["register"]
 
@@ -26,4 +26,4 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """
     train.add_train(subparsers)
     evaluate.add_evaluate(subparsers)
-    evaluate.add_tune_rules(subparsers)
+    tune_rules.add_tune_rules(subparsers)

@@ -125,54 +125,115 @@ def cmd_evaluate_v1(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _coordinate_options(args: argparse.Namespace) -> None:
+    """Options of the coordinate search given with ``--search grid``: an error, not ignored."""
+    if (args.search or "grid") == "grid":
+        for opt in ("screen_env_id", "screen_rules", "refine_top", "sweeps"):
+            if getattr(args, opt) is not None:
+                raise UsageError(f"argument --{opt.replace('_', '-')}: needs --search coordinate")
+    else:
+        for opt in ("extend", "grids"):
+            if getattr(args, opt) is not None:
+                raise UsageError(f"argument --{opt}: a grid option; not with --search coordinate")
+
+
+def _print_tuned(data: dict[str, Any], out_file: Path, t0: float) -> None:
+    for kind, entry in data["rules"].items():
+        half = "" if entry["ci95"] is None else f" ± {entry['ci95']:,.0f}"
+        edges = entry.get("edges") or (entry.get("screen") or {}).get("edges")
+        note = f"  (on the search's edge: {edges})" if edges else ""
+        print(f"{kind}: best {entry['label']}  mean cost {entry['mean_cost']:,.0f}{half}{note}")
+    b = data["budget"]
+    stages = b.get("stages")
+    detail = (
+        ", ".join(f"{k} {v['episodes']} on {v['env_id']}" for k, v in stages.items())
+        if stages
+        else f"{b['plans']} plans × {b['seeds']} training seeds"
+    )
+    print(
+        f"budget: {b['episodes']} episodes ({detail}), {b['env_steps']} env steps; "
+        f"best rule {data['best_rule']}; wall {time.perf_counter() - t0:.1f} s"
+    )
+    print(f"wrote {out_file}")
+
+
 def cmd_tune_rules_v1(args: argparse.Namespace) -> int:
-    """``track-env tune-rules --env-id …-v1``."""
+    """``track-env tune-rules --env-id …-v1`` (grid, or ``--search coordinate``)."""
     from agents.evaluate import TUNED_RULES_FILE  # noqa: PLC0415
     from agents.headroom import EnvSpecV1  # noqa: PLC0415
+    from agents.rule_search import SEARCH_SPACES_V1, search_rules_v1  # noqa: PLC0415
     from agents.seeds import training_seeds  # noqa: PLC0415
     from agents.tune_v1 import load_grids, tune_rules_v1  # noqa: PLC0415
 
     _check_common(args)
+    _coordinate_options(args)
     at_least(args.train_seeds, 1, "--train-seeds")
     at_least(args.extend, 0, "--extend")
+    at_least(args.refine_top, 1, "--refine-top")
+    at_least(args.sweeps, 1, "--sweeps")
     env = EnvSpecV1(args.env_id, args.env_config or "v1", args.years)
     env.env_config()  # a bad config fails here, as a ConfigError
+    screen = None
+    if args.screen_env_id is not None:
+        screen = EnvSpecV1(args.screen_env_id, args.env_config or "v1", args.years)
+        screen.env_config()
+    workers = args.workers or os.cpu_count() or 1
     try:
         seeds = training_seeds(args.train_seeds, args.train_seed_start)
-        grids = load_grids(args.grids)
-        if args.rules is not None:
-            kinds = {k.strip() for k in args.rules.split(",") if k.strip()}
-            known = {e["kind"] for e in grids.values()}
-            if kinds - known:
-                raise ValueError(
-                    f"--rules: no grid for {sorted(kinds - known)}; have {sorted(known)}"
-                )
-            grids = {f: e for f, e in grids.items() if e["kind"] in kinds}
+        if args.search == "coordinate":
+            known = {e["kind"]: f for f, e in SEARCH_SPACES_V1.items()}
+        else:
+            grids = load_grids(args.grids)
+            known = {e["kind"]: f for f, e in grids.items()}
+        noun = "search space" if args.search == "coordinate" else "grid"
+        kinds = _kinds(args.rules, known, "--rules", noun)
         out_file = Path(args.out) / TUNED_RULES_FILE
         t0 = time.perf_counter()
         with _bar(args, "tune-rules") as bar:
-            data = tune_rules_v1(
-                env,
-                seeds,
-                out_file,
-                grids=grids,
-                extend=2 if args.extend is None else args.extend,
-                workers=args.workers or os.cpu_count() or 1,
-                progress=_tick(bar),
-            )
+            if args.search == "coordinate":
+                data = search_rules_v1(
+                    env,
+                    seeds,
+                    out_file,
+                    screen_spec=screen,
+                    families=[known[k] for k in kinds],
+                    screen_families=(
+                        None
+                        if args.screen_rules is None
+                        else [
+                            known[k]
+                            for k in _kinds(args.screen_rules, known, "--screen-rules", noun)
+                        ]
+                    ),
+                    refine_top=args.refine_top or 6,
+                    sweeps=args.sweeps or 2,
+                    workers=workers,
+                    progress=_tick(bar),
+                )
+            else:
+                data = tune_rules_v1(
+                    env,
+                    seeds,
+                    out_file,
+                    grids={f: e for f, e in grids.items() if e["kind"] in kinds},
+                    extend=2 if args.extend is None else args.extend,
+                    workers=workers,
+                    progress=_tick(bar),
+                )
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
     except RuntimeError as exc:
         raise CommandError(str(exc)) from exc
-    for kind, entry in data["rules"].items():
-        half = "" if entry["ci95"] is None else f" ± {entry['ci95']:,.0f}"
-        edges = f"  (on the grid's edge: {entry['edges']})" if entry["edges"] else ""
-        print(f"{kind}: best {entry['label']}  mean cost {entry['mean_cost']:,.0f}{half}{edges}")
-    b = data["budget"]
-    print(
-        f"budget: {b['episodes']} episodes ({b['plans']} plans × {b['seeds']} training seeds), "
-        f"{b['env_steps']} env steps; best rule {data['best_rule']}; "
-        f"wall {time.perf_counter() - t0:.1f} s"
-    )
-    print(f"wrote {out_file}")
+    _print_tuned(data, out_file, t0)
     return EXIT_OK
+
+
+def _kinds(text: str | None, known: dict[str, str], option: str, noun: str) -> list[str]:
+    """The rule kinds of a comma-separated ``option`` (None: all ``known``), checked."""
+    if text is None:
+        return list(known)
+    kinds = list(dict.fromkeys(k.strip() for k in text.split(",") if k.strip()))
+    missing = set(kinds) - set(known)
+    if missing:
+        raise ValueError(f"{option}: no {noun} for {sorted(missing)}; have {sorted(known)}")
+    return kinds
