@@ -27,6 +27,7 @@ strings). Keys:
 * ``eval_freq``, ``checkpoint_freq``, ``log_freq`` in environment steps (all workers
   together; 0 turns evaluation / checkpoints / progress lines off), ``n_eval_episodes``,
   ``n_eval_envs`` (``null``: ``min(n_eval_episodes, n_envs)``).
+* ``warm_start``: ``null`` (default) or a behaviour-cloning block (:mod:`agents.warm_start_config`).
 
 Integer keys accept integral floats (``n_timesteps: 2.0e5``), as RL Zoo files often write them.
 
@@ -45,6 +46,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.warm_start_config import check_warm_start
 from track_env.env.config import EnvConfig, load_env_config
 from track_env.env.config_v1 import EnvConfigV1, load_env_config_v1
 from track_env.io.config_loader import config_path, deep_merge, from_mapping, load_yaml
@@ -142,6 +144,7 @@ class AgentConfig(Validated):
     clip_range_vf: float | None = param("", "value clip", default=None, lo=0, lo_open=True)
     normalize_advantage: bool | None = None
     target_kl: float | None = param("", "early-stop KL", default=None, lo=0, lo_open=True)
+    warm_start: Any = None  # null, or a mapping checked by agents.warm_start_config
 
     def _check(self) -> None:
         for key in ("env_kwargs", "env_config_overrides", "policy_kwargs"):
@@ -166,6 +169,8 @@ class AgentConfig(Validated):
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and act not in ACTIVATIONS:
             raise ConfigError("policy_kwargs.activation_fn", act, ", ".join(ACTIVATIONS))
+        if self.warm_start is not None:
+            check_warm_start(self.warm_start, self.algo, self.env_id, self.env_kwargs)
 
     def algo_kwargs(self) -> dict[str, Any]:
         """The algorithm arguments that were given (``None`` ones left out)."""

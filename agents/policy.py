@@ -234,22 +234,29 @@ def load_agent(run_dir: str | Path, which: str = "final", device: str = "cpu") -
 
     Args:
         run_dir: a folder written by :func:`agents.train.train`.
-        which: ``"final"`` (``model.zip``, ``vecnormalize.pkl``) or ``"best"``
-            (``best_model.zip``, ``best_model_vecnormalize.pkl``).
+        which: ``"final"`` (``model.zip``, ``vecnormalize.pkl``), ``"best"``
+            (``best_model.zip``, ``best_model_vecnormalize.pkl``) or ``"bc"`` (the
+            behaviour-cloned policy before PPO, ``bc_model.zip``,
+            ``bc_model_vecnormalize.pkl``: :mod:`agents.warm_start`).
         device: torch device.
 
     Returns:
         The policy, with the run's ``run.json`` as ``run``.
 
     Raises:
-        ValueError: ``which`` is neither ``"final"`` nor ``"best"``.
+        ValueError: ``which`` is not one of ``"final"``, ``"best"``, ``"bc"``.
     """
     run_dir = Path(run_dir)
-    if which not in ("final", "best"):
-        raise ValueError(f"which = {which!r}; allowed: 'final', 'best'")
+    files = {
+        "final": ("model", "vecnormalize.pkl"),
+        "best": ("best_model", "best_model_vecnormalize.pkl"),
+        "bc": ("bc_model", "bc_model_vecnormalize.pkl"),
+    }
+    if which not in files:
+        raise ValueError(f"which = {which!r}; allowed: 'final', 'best', 'bc'")
     run = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
-    name = "model" if which == "final" else "best_model"
-    vn = run_dir / ("vecnormalize.pkl" if which == "final" else f"{name}_vecnormalize.pkl")
+    name, vn_name = files[which]
+    vn = run_dir / vn_name
     return load_policy(
         run_dir / f"{name}.zip",
         vecnormalize=vn if vn.is_file() else None,

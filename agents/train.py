@@ -21,6 +21,9 @@ one process per worker (in-process for one); ``batched`` (v1 ids), bare ``TrackM
 (numerics from the id) in this process under :class:`~track_env.env.batched.BatchedVecEnvV1`:
 the surrogate's network runs once per round of passes for all workers, not once per pass.
 
+Warm start (``warm_start`` in the config): a fresh run first clones a v1 rule into the
+policy on the training env (:mod:`agents.warm_start`); a resumed run never does it again.
+
 Normalisation. The training ``VecNormalize`` updates its running statistics; the evaluation
 one (``training=False``, ``norm_reward=False``) gets a copy of them before every evaluation
 and never updates them. Evaluation returns are raw (unnormalised) rewards.
@@ -65,6 +68,7 @@ from agents.run_folder import (
     write_run_json,
 )
 from agents.seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, train_seeds, validation_seeds
+from agents.warm_start import warm_start
 from track_env.env.config import EnvConfig
 from track_env.env.config_v1 import EnvConfigV1
 from track_env.env.environment_v1 import TrackMaintenanceEnvV1
@@ -379,6 +383,8 @@ def train(
         model.set_random_seed(plan.settings.seed)
         venv.seed(plan.settings.seeds[0])  # worker w: seeds[0] + w = seed * STRIDE + w
         write_run_json(out / RUN_JSON, plan.saved, plan.settings, SEEDING, command)
+        if plan.cfg.warm_start is not None and plan.checkpoint is None:  # fresh runs only
+            warm_start(model, venv, eval_env, plan.cfg, out, plan.settings.seed)
         resumed_at = plan.checkpoint[0] if plan.checkpoint else 0
         model.set_logger(
             _logger(out, f"progress_resume_{resumed_at}.csv" if resumed_at else "progress.csv")
