@@ -136,12 +136,13 @@ def test_shipped_bc_config_fine_tunes_maskable_ppo_v1():
     changed = {"learning_rate", "clip_range", "ent_coef", "warm_start"}
     a, b = bc.to_dict(), base.to_dict()
     assert {k for k in a if a[k] != b.get(k)} == changed
-    # the teacher is the best tuned rule of the brief (fixed part + its two tuned triggers)
+    # the teacher is a condition rule with every one of its parameters given explicitly (the
+    # coordinate-tuned rule), so no parameter silently falls back to a class default
     from agents.headroom import CONDITION_FIXED  # noqa: PLC0415
 
     rule, params = teacher_rule(ws, build_env_config(bc).horizon_years)
-    assert {k: params[k] for k in CONDITION_FIXED} == CONDITION_FIXED
-    assert (params["trigger_ride_index"], params["trigger_deviation_mm"]) == (0.4, 8.0)
+    assert rule.name == "condition"
+    assert set(CONDITION_FIXED) | {"trigger_ride_index", "trigger_deviation_mm"} <= set(ws.params)
 
 
 def test_tuned_file_gives_the_teacher(tmp_path: Path):

@@ -76,21 +76,23 @@ n_eval_envs: 16
 checkpoint_freq: 122880           # every 32 updates
 log_freq: 3840                    # one progress line per update
 # FINE-TUNING the warm start (agents/warm_start_config.py documents the keys). Teacher: the best
-# tuned rule so far, ConditionRuleV1 with the headroom study's fixed part (agents.headroom.
-# CONDITION_FIXED) and its two tuned triggers (ride index 0.4, deviation 8 mm); or `tuned: PATH`
-# of a `track-env tune-rules --env-id TrackMaintenanceSurrogate-v1` JSON instead of params.
+# tuned rule, ConditionRuleV1 as the coordinate search over all nine parameters found it
+# (`track-env tune-rules --env-id TrackMaintenanceFast-v1 --search coordinate --screen-env-id
+# TrackMaintenanceSurrogate-v1 --screen-rules condition --train-seeds 20`: mean cost 91 837 on
+# the physics fast env over training seeds 0–19, the headroom study's rule 122 862); or
+# `tuned: PATH` of a tuned-rules JSON instead of params.
 warm_start:
   rule: condition
   params:
-    trigger_ride_index: 0.4
+    trigger_ride_index: 0.5
     trigger_deviation_mm: 8.0
-    trigger_chord_mm: 6.0         # CONDITION_FIXED from here on
-    trigger_gap_mm: 3.0
+    trigger_chord_mm: 4.5
+    trigger_gap_mm: 8.0
     trigger_unloading: 0.6
-    inspection_interval_years: 5.0
-    work_deviation_mm: 1.5
-    work_gap_mm: 1.0
-    cooldown_years: 1.0
+    inspection_interval_years: null   # no inspection-only campaigns: possessions inspect anyway
+    work_deviation_mm: 4.0
+    work_gap_mm: 4.5
+    cooldown_years: 0.25
   # 256 episodes = 15 360 teacher states (16 per worker, seeds of the run): 4 PPO rollouts'
   # worth, a few minutes on the surrogate; they are not counted in n_timesteps.
   episodes: 256
