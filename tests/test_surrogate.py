@@ -161,7 +161,7 @@ def test_models_of_equal_grids_share_one_network_call(monkeypatch) -> None:
     group = models[0].batch_group
     assert all(m.batch_group is group for m in models)
     calls = []
-    forward = group.net.forward
-    monkeypatch.setattr(group.net, "forward", lambda *a: calls.append(a[0].shape) or forward(*a))
+    forward = group.inference
+    monkeypatch.setattr(group, "inference", lambda *a: calls.append(a[0].shape) or forward(*a))
     group.run_batch(models, [s.condition for s in systems])
     assert len(calls) == 1 and calls[0][0] == 3 and calls[0][2] == systems[0].layout.n_springs

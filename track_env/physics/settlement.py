@@ -195,6 +195,14 @@ class SubgradeColumns:
         return strain @ self.thickness / 100.0
 
 
+LOG_CYCLES_TOLERANCE = 1e-9
+"""Width of the final bracket on log ΔN: ΔN is returned within this relative error."""
+_CLOSE = 1e-11
+"""Half-width of the pair of points that closes the bracket around a converged Newton root."""
+_NEAR = 1e-6
+"""Newton step on log ΔN below which the next iterate is taken as converged (error ~ step²)."""
+
+
 def cycles_for_increment(
     columns: SubgradeColumns,
     strain: np.ndarray,
@@ -205,30 +213,71 @@ def cycles_for_increment(
 ) -> float:
     """Load cycles ΔN in [lo, hi] after which the largest increment equals ``target`` [m].
 
-    The increment grows monotonically with ΔN, so a bisection on log ΔN finds it; a bound is
-    returned when the target lies outside [lo, hi].
+    The largest column increment G(ΔN) [m] grows monotonically with ΔN. A bound is returned
+    when the target lies outside [lo, hi]; otherwise the upper end of a bracket
+    [u_a, u_b] on u = log ΔN with G(e^{u_a}) < target ≤ G(e^{u_b}) and
+    u_b − u_a ≤ :data:`LOG_CYCLES_TOLERANCE`, the same result as a bisection on log ΔN to
+    that tolerance (both lie in (root, root + tolerance]). The bracket shrinks by
+    safeguarded Newton steps on log G(e^u), nearly linear in u (G ∝ ΔN^b while ΔN ≫ N_eq,
+    ∝ ΔN while ΔN ≪ N_eq), with the analytic derivative of the largest column: about 6
+    evaluations of the law instead of the bisection's ~36.
     """
     base = columns.settlement(strain)
     # the equivalent cycles of the strain reached do not depend on ΔN: computed once (the same
-    # operations as strain_after, so the result is bit for bit the same, ~2× faster)
+    # operations as strain_after, so G is evaluated bit for bit as the strain update does)
     positive = rate > 0.0
     safe = np.where(positive, rate, 1.0)
     n_eq = np.where(positive, (strain / safe) ** (1.0 / columns.b), 0.0)
+    weight = columns.thickness / 100.0
+    # slope factor of every slice: dε/dΔN = a(σ/σ_s)^m·b·(N_eq + ΔN)^(b−1)
+    rate_b = rate * columns.b
 
-    def largest(cycles: float) -> float:
+    def largest(cycles: float) -> tuple[float, float]:
+        """G(ΔN) and dG/d(log ΔN) of the largest column (0 where G is flat)."""
         new = rate * (n_eq + cycles) ** columns.b
         after = np.where(positive, np.maximum(new, strain), strain)
-        return float(np.max(columns.settlement(after) - base))
+        inc = columns.settlement(after) - base
+        k = int(np.argmax(inc))
+        # N_eq + ΔN > 0 (ΔN ≥ lo > 0): the power is finite
+        grows = positive[k] & (new[k] > strain[k])
+        slope = rate_b[k] * (n_eq[k] + cycles) ** (columns.b - 1.0)
+        return float(inc[k]), float(cycles * (slope[grows] @ weight[grows]))
 
-    if largest(lo) >= target:
+    g_lo, d_lo = largest(lo)
+    if g_lo >= target:
         return lo
-    if largest(hi) <= target:
+    g_hi, d_hi = largest(hi)
+    if g_hi <= target:
         return hi
     a, b = np.log(lo), np.log(hi)
-    while b - a > 1e-9:
-        mid = 0.5 * (a + b)
-        if largest(float(np.exp(mid))) < target:
-            a = mid
+    log_target = np.log(target)
+    # Newton starts from the cap's end: there ΔN ≫ N_eq mostly and log G is nearly linear
+    u, g, d = b, g_hi, d_hi
+    last_step = np.inf
+    while b - a > LOG_CYCLES_TOLERANCE:
+        step = None
+        if g > 0.0 and d > 0.0 and np.isfinite(d):
+            step = (log_target - np.log(g)) * g / d  # Newton on log G
+        if step is not None and abs(step) < _NEAR:
+            # Newton's error after a step s is O(s²) ≪ _CLOSE here: a point just below and
+            # one just above the predicted root close the bracket
+            root = u + step
+            trials = [t for t in (root - _CLOSE, root + _CLOSE) if a < t < b]
+        elif step is None or not a < u + step < b or abs(step) > 0.5 * last_step:
+            # Newton is used while it converges (steps at least halve) and stays inside the
+            # bracket; otherwise a bisection, so the loop ends within twice its count
+            trials = []
         else:
-            b = mid
+            trials = [u + step]
+            last_step = abs(step)
+        if not trials:
+            trials = [0.5 * (a + b)]
+            last_step = np.inf
+        for t in trials:
+            g_t, d_t = largest(float(np.exp(t)))
+            if g_t < target:
+                a = t
+            else:
+                b = t
+            u, g, d = t, g_t, d_t
     return float(np.exp(b))

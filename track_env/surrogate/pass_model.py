@@ -60,13 +60,17 @@ class SurrogateBatch:
     def __init__(self, weights: str | Path, threads: int = 1) -> None:
         import torch  # noqa: PLC0415 (optional dependency: only the surrogate needs it)
 
-        from track_env.surrogate.network import load_weights  # noqa: PLC0415
+        from track_env.surrogate.network import InferenceNet, load_weights  # noqa: PLC0415
 
         self._torch = torch
         if threads:
             torch.set_num_threads(threads)
         self.weights = Path(weights)
         self.net, self.meta = load_weights(self.weights)
+        # the batch-invariant matrix-product path of the same weights, faster on the small
+        # batches a round holds (network.py); training keeps PassNet's own layers
+        self.inference = InferenceNet(self.net)
+        self._masks: dict[tuple, Any] = {}
 
     def run_batch(
         self, models: list[SurrogatePassModel], conditions: list[TrackCondition]
@@ -105,8 +109,10 @@ class SurrogateBatch:
             force,
         )
         torch = self._torch
-        with torch.inference_mode():
-            prof, scal = self.net(torch.from_numpy(x), torch.from_numpy(grid.in_window))
+        mask = self._masks.get(grid.key)
+        if mask is None:
+            mask = self._masks[grid.key] = torch.from_numpy(grid.in_window)
+        prof, scal = self.inference(torch.from_numpy(x), mask)
         return decode_batch(grid, prof.numpy(), scal.numpy(), rail, slab, force)
 
 

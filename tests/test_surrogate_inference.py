@@ -1,0 +1,111 @@
+"""The surrogate's inference path (``InferenceNet``) against the network modules, and batching.
+
+The environments evaluate the committed network through :class:`InferenceNet` (matrix products
+on shifted copies): it must give the modules' outputs to float32 rounding, and give every state
+the same bits whatever else is in its batch, so the batched vector env over surrogate envs
+equals SB3's ``DummyVecEnv`` over the same envs bit for bit.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from track_env.env.batched import BatchedVecEnvV1
+from track_env.env.config_v1 import load_env_config_v1
+from track_env.env.environment_v1 import TrackMaintenanceEnvV1
+from track_env.surrogate.features import INPUT_CHANNELS
+from track_env.surrogate.network import InferenceNet, load_weights
+from track_env.surrogate.pass_model import DEFAULT_WEIGHTS, shared_batch
+
+
+@pytest.fixture(scope="module")
+def nets():
+    """The committed network as modules (loaded afresh) and the shared batch's inference."""
+    batch = shared_batch()
+    net, _ = load_weights(DEFAULT_WEIGHTS)
+    return net, batch.inference
+
+
+def _inputs(seed: int, count: int, n: int = 159) -> tuple[torch.Tensor, torch.Tensor]:
+    """Random scaled inputs of the network's order of magnitude, and a window mask."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(0.0, 2.0, (count, len(INPUT_CHANNELS), n)).astype(np.float32)
+    mask = np.zeros(n, dtype=bool)
+    mask[n // 4 : 3 * n // 4] = True
+    return torch.from_numpy(x), torch.from_numpy(mask)
+
+
+def test_inference_net_equals_the_modules_to_float32_rounding(nets):
+    net, fast = nets
+    x, mask = _inputs(0, 12)
+    with torch.inference_mode():
+        ref_p, ref_s = net(x, mask)
+    got_p, got_s = fast(x, mask)
+    assert got_p.shape == ref_p.shape and got_s.shape == ref_s.shape
+    for got, ref in ((got_p, ref_p), (got_s, ref_s)):
+        got, ref = got.numpy(), ref.numpy()
+        # per output channel: within 1e-6 of the channel's magnitude
+        scale = np.abs(ref).max(axis=(0, 2) if ref.ndim == 3 else 0, keepdims=True)
+        assert np.all(np.abs(got - ref) <= 1e-6 * scale)
+        assert not np.array_equal(got, np.zeros_like(got))
+
+
+def test_inference_net_is_batch_invariant(nets):
+    _, fast = nets
+    x, mask = _inputs(1, 9)
+    all_p, all_s = fast(x, mask)
+    for i in range(len(x)):
+        for part in (x[i : i + 1], x[max(i - 2, 0) : i + 1]):
+            p, s = fast(part, mask)
+            assert torch.equal(p[-1], all_p[i]) and torch.equal(s[-1], all_s[i])
+
+
+def test_inference_net_follows_the_weights_it_was_built_from(nets):
+    net = copy.deepcopy(nets[0])
+    other = InferenceNet(net)
+    x, mask = _inputs(2, 2)
+    before = other(x, mask)[0].clone()
+    with torch.no_grad():
+        net.out.bias += 1.0  # the copy keeps the weights of its construction
+    assert torch.equal(other(x, mask)[0], before)
+    assert not torch.equal(InferenceNet(net)(x, mask)[0], before)
+
+
+def _surrogate_envs(n: int) -> list:
+    cfg = dataclasses.replace(
+        load_env_config_v1("v1"), horizon_years=0.5, decision_interval_years=0.25
+    )
+    return [
+        lambda: TrackMaintenanceEnvV1(config=cfg, numerics="surrogate", observation_mode="flat")
+        for _ in range(n)
+    ]
+
+
+def test_batched_surrogate_envs_equal_dummy_vec_env_bit_for_bit():
+    rng = np.random.default_rng(4)
+    actions = [
+        np.column_stack([rng.integers(0, 3, 3), rng.integers(0, 5, (3, 8))]) for _ in range(3)
+    ]
+    runs = []
+    for cls in (BatchedVecEnvV1, DummyVecEnv):
+        vec = cls(_surrogate_envs(3))
+        vec.seed(21)
+        out = [vec.reset()]
+        for a in actions:
+            obs, rewards, dones, infos = vec.step(a)
+            out.append((obs, rewards, dones, [i["indices"] for i in infos]))
+        runs.append(out)
+        if cls is BatchedVecEnvV1:
+            assert max(vec.batch_sizes) > 1  # the rounds did batch several envs
+    batched, dummy = runs
+    np.testing.assert_array_equal(batched[0], dummy[0])
+    for b, d in zip(batched[1:], dummy[1:], strict=True):
+        for x, y in zip(b[:3], d[:3], strict=True):
+            np.testing.assert_array_equal(x, y)
+        assert b[3] == d[3]
