@@ -9,6 +9,13 @@ Writes ``table.md`` (after each combination) and ``sensitivity.png`` into ``--ou
     python scripts/settlement_sensitivity.py --json results/sensitivity.json
     python scripts/settlement_sensitivity.py --resume --combinations amplitude-CH-constant-t1
     python scripts/settlement_sensitivity.py --numerics full --resume
+
+``--soil-layer PATH`` instead runs issue 12 item 4: the λ 20 m / A 20 mm case under the
+``amplitude`` and ``peak`` measures over the Winkler subgrade and two soil layers
+(``track_env/studies/settlement_sensitivity/soil_layer.py``), one JSON entry per run, written
+as each finishes; a rerun skips the entries already in PATH.
+
+    python scripts/settlement_sensitivity.py --soil-layer results/i12/soil_layer.json
 """
 
 from __future__ import annotations
@@ -47,12 +54,55 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--json", nargs="?", const="-", default=None, metavar="PATH", help="PATH or stdout"
     )
+    parser.add_argument(
+        "--soil-layer",
+        type=Path,
+        default=None,
+        metavar="PATH",
+        help="run the soil-layer check of the λ 20 / A 20 runaway into PATH instead",
+    )
+    parser.add_argument("--measures", nargs="+", default=["amplitude", "peak"])
+    parser.add_argument(
+        "--layers", nargs="+", default=None, metavar="LABEL", help="subset of the soil-layer runs"
+    )
     return parser
+
+
+def soil_layer_check(
+    path: Path, numerics: str, years: float, measures: list[str], layers: list[str] | None
+) -> int:
+    """Item 4: λ 20 / A 20 over Winkler and soil layers; resumable one entry at a time."""
+    from track_env.studies.settlement_sensitivity.soil_layer import (  # noqa: PLC0415
+        LAYERS,
+        run_layer_case,
+    )
+
+    scenario = "cosine_l20m_a20mm"
+    done = json.loads(path.read_text())["runs"] if path.exists() else {}
+    for measure in measures:
+        for label, layer in LAYERS.items():
+            key = f"{measure} | {label}"
+            if key in done or (layers is not None and label not in layers):
+                continue
+            logging.info("%s ...", key)
+            done[key] = run_layer_case(scenario, measure, layer, years, numerics)
+            data = {"scenario": scenario, "numerics": numerics, "years": years, "runs": done}
+            atomic_write_json(path, {**data, "git_commit": git_commit()})
+            logging.info("%s: %s", key, json.dumps(jsonable(done[key])))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
+    if args.soil_layer is not None:
+        try:
+            return soil_layer_check(
+                args.soil_layer, args.numerics, args.years, args.measures, args.layers
+            )
+        except ConfigError as exc:
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
+            return 2
     summaries = []
     try:
         combos = [Combination.parse(label) for label in args.combinations]

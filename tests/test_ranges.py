@@ -63,7 +63,8 @@ REFERENCE: dict[type, dict[str, Any]] = {
     SettlementModelParams: {**LONGTERM["settlement"], "load_width": 3.4},
     # growth 0 by default (constant traffic); 2 %/yr gives the unit-slip checks a value
     TrafficParams: {**LONGTERM["traffic"], "growth_per_year": 0.02},
-    LoopParams: LONGTERM["loop"],
+    # N₀ defaults to 0 (counted from opening): scale a non-zero reference instead
+    LoopParams: {**LONGTERM["loop"], "initial_cycles": 1.0e5},
 }
 """A complete, valid mapping per parameter class (shipped values, defaults where none)."""
 
@@ -85,6 +86,7 @@ ACCEPTED: dict[tuple[str, str, str], str] = {
     ("LoopParams", "min_passes", "milli"): "a fractional-ΔN floor is a numerical device",
     ("LoopParams", "min_passes", "kilo"): "ditto: 1e-9 passes is as valid a floor as 1e-12",
     ("LoopParams", "max_passes", "milli"): "any cap ≥ 1 pass is a valid iteration control",
+    ("LoopParams", "initial_cycles", "milli"): "0 = counted from zero; 100 cycles is as valid",
     ("LoopParams", "horizon_years", "milli"): "a 11-day horizon is a valid short study",
     ("LoopParams", "max_iterations", "milli"): "a safety stop of 5 iterations is valid",
 }

@@ -193,25 +193,63 @@ def test_script_resumes_to_identical_numbers(tmp_path, monkeypatch):
     )
 
 
-@pytest.mark.slow
-def test_initial_cycle_offset_moves_the_opening_state_and_shares_are_consistent():
-    """N₀ = 0 opens on the untrafficked track; N₀ = 1e5 opens after the first drop of stress."""
-    from track_env.studies.settlement_sensitivity.first_passes import early_shares  # noqa: PLC0415
+def test_zero_initial_cycles_is_the_loop_counted_from_zero():
+    """N₀ = 0 (the default) starts from zero strain: the same steps as a hand-built state."""
+    from track_env.physics.longterm import LongTermState  # noqa: PLC0415
 
     cfg = load_config("cosine_l10m_a20mm", numerics="fast")
+    assert cfg.longterm.loop.initial_cycles == 0.0
+    sim = LongTermSimulation(cfg)
+    n_s, n_sl = sim.system.layout.n_springs, len(sim.column.thickness)
+    by_hand = LongTermState(
+        iteration=0,
+        passes=0.0,
+        strain=np.zeros((n_s, n_sl)),
+        reference_strain=np.zeros(n_sl),
+        lift=np.zeros(n_s),
+        shims=np.zeros(sim.system.layout.n_fasteners),
+        external_settlement=np.zeros(n_s),
+    )
+    a, b = sim.initial_state(), by_hand
+    for _ in range(2):
+        (_, a), (_, b) = sim.step(a), sim.step(b)
+        np.testing.assert_array_equal(a.strain, b.strain)
+        assert a.passes == b.passes
+
+
+@pytest.mark.slow
+def test_initial_cycle_offset_keeps_the_opening_profile_and_slows_the_first_day():
+    """N₀ = 1e5: the configured profile at opening, the reference strain a(σ/σ_s)^m N₀^b, and
+    a smaller profile change in the first day than counted from zero (only somewhat smaller:
+    strain hardening carries N₀ over to a spring at stress σ as N₀·(σ_ref/σ)^{m/b}, and the
+    gap edges start at several times σ_ref)."""
+    from track_env.studies.settlement_sensitivity.first_passes import (  # noqa: PLC0415
+        early_shares,
+        with_initial_cycles,
+    )
+
+    cfg = load_config("cosine_l10m_a20mm", numerics="fast")
+    n0 = 1.0e5
+    sim = LongTermSimulation(with_initial_cycles(cfg, n0))
+    state = sim.initial_state()
+    expected = sim.reference_rate[0] * n0**sim.column.b
+    np.testing.assert_allclose(state.reference_strain, expected, rtol=1e-12)
+    np.testing.assert_array_equal(sim.settlement(state), sim.initial_settlement)
     fresh = early_shares(cfg, 0.0, years=0.2)
     first_pass = LongTermSimulation(cfg).system.run_pass().indices
     assert fresh.at_opening["subgrade_stress_max_kPa"] == first_pass["subgrade_stress_max_kPa"]
-    later = early_shares(cfg, 1.0e5, years=0.2)
-    # the pre-opening traffic has already closed part of the gap and relieved the stress
-    assert later.at_opening["gap_max_mm"] < fresh.at_opening["gap_max_mm"] - 1.0
-    assert later.at_opening["subgrade_stress_max_kPa"] < fresh.at_opening["subgrade_stress_max_kPa"]
+    later = early_shares(cfg, n0, years=0.2)
+    q = "max_abs_profile_change_mm"
+    # the same track at opening (same first pass), but the worked soil settles more slowly
+    assert later.at_opening["gap_max_mm"] == fresh.at_opening["gap_max_mm"]
+    assert later.values[q]["day"] < fresh.values[q]["day"]
     for res in (fresh, later):
-        q = "max_abs_profile_change_mm"
         assert res.at_opening[q] == 0.0  # measured from opening
         # the profile change only grows, so its share is monotone in time and ≤ 1
         day, month, year = (res.share[q][t] for t in ("day", "month", "year"))
         assert 0.0 <= day <= month <= year <= 1.0
+    with pytest.raises(ConfigError, match="initial_cycles"):
+        with_initial_cycles(cfg, -1.0)
 
 
 def test_sensitivity_figure_marks_runaways_and_writes_a_png(tmp_path):
@@ -252,3 +290,33 @@ def test_runaway_variants_change_only_the_numerics_and_respect_the_iteration_sto
     assert refined["springs"] == 2 * base["springs"] + 1
     with pytest.raises(ConfigError, match="time_step"):
         variant(cfg, {"time_step": -1.0})
+
+
+def test_resume_reuses_a_finished_summary_and_only_a_matching_one(tmp_path, monkeypatch):
+    """A complete summary of the same numerics, horizon and scenarios is returned unopened;
+    another horizon reruns the combination."""
+    from track_env.studies.settlement_sensitivity import study  # noqa: PLC0415
+
+    combo = Combination.parse("peak-default-constant-t1")
+    folder = tmp_path / combo.name
+    folder.mkdir()
+    summary = {
+        "numerics": "fast",
+        "years": 30.0,
+        "scenarios": {"flat": {}},
+        "unfinished_years": {"cosine_l20m_a20mm": 4.0},
+        "marker": 7,
+    }
+    (folder / study.SUMMARY_FILE).write_text(json.dumps(summary))
+
+    def no_run(*_args, **_kwargs):
+        raise AssertionError("the combination was run again")
+
+    monkeypatch.setattr(study, "calibrate", no_run)
+    scen = ["flat", "cosine_l20m_a20mm"]
+    got = study.run_combination(combo, "fast", 30.0, tmp_path, resume=True, scenarios=scen)
+    assert got["marker"] == 7
+    with pytest.raises(AssertionError, match="run again"):
+        study.run_combination(combo, "fast", 10.0, tmp_path, resume=True, scenarios=scen)
+    with pytest.raises(AssertionError, match="run again"):
+        study.run_combination(combo, "fast", 30.0, tmp_path, resume=False, scenarios=scen)

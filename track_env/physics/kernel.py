@@ -14,6 +14,7 @@ Equations (downward positive; F_p compression of the fastener pad; F_s subgrade 
   q̈_bk = −ω_bk² q_bk + Σ_i F_pi Y_bk(x_i) − Σ_j F_sj Y_bk(x_j) + C_bk
   F_pi = k_p (z_r − z_b + h_i) + c_p (ż_r − ż_b)
   F_sj = max(0, k_s (z_b − s_j) + c_s ż_b) while z_b > s_j, else 0
+  (or, with ``Supports.layer``, the contact force on a soil mass: :mod:`soil_layer`)
   p_j = ((z_wj − z_r(x_wj) − η(x_wj)) / G)^{3/2}, 0 on lift-off
 Zhai's explicit two-step scheme (ψ = φ = 0.5) advances all DOFs; its first step drops the
 A_{n−1} terms.
@@ -33,6 +34,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 import rocket_fft  # noqa: F401  (registers numpy.fft for numba)
+
+from track_env.physics.soil_layer import soil_contact
 
 GRAVITY = 9.81
 PSI = 0.5
@@ -91,6 +94,9 @@ class Supports(NamedTuple):
     springs_per_bay: int  # subgrade springs per fastener bay
     shims: np.ndarray  # fastener shim at each fastener [m], positive lifts the rail
     settlement: np.ndarray  # subgrade surface settlement at each spring [m], downward positive
+    # optional soil layer (soil_layer.py); with layer False the bare Winkler springs above
+    layer: bool = False
+    layer_constants: tuple = (0.0, 1.0, 0.0, 1.0, 0.0)  # (m_s, k_g, c_g, k_c, c_c) [kg, N/m, N·s/m]
 
 
 class Contact(NamedTuple):
@@ -135,6 +141,11 @@ class State(NamedTuple):
     vr: np.ndarray
     qb: np.ndarray  # slab modal coordinates
     vb: np.ndarray
+    # soil-layer DOFs per spring (Supports.layer): displacement from rest [m], velocity,
+    # acceleration; unused (any length) without the layer
+    soil_u: np.ndarray = np.zeros(0)
+    soil_v: np.ndarray = np.zeros(0)
+    soil_a: np.ndarray = np.zeros(0)
 
 
 class Records(NamedTuple):
@@ -146,9 +157,10 @@ class Records(NamedTuple):
     fastener_max: np.ndarray  # envelopes along the track over the whole pass [N]
     spring_max: np.ndarray  # [N]
     spring_min: np.ndarray  # [N]
-    compression_min: np.ndarray  # smallest slab-minus-settlement at each spring [m]
+    compression_min: np.ndarray  # smallest slab-minus-settlement (layer: minus soil surface) [m]
     rail_max: np.ndarray  # largest rail displacement at each fastener [m]
     slab_max: np.ndarray  # largest slab displacement at each spring [m]
+    base_max: np.ndarray  # largest force passed to the ground at each spring [N] (Winkler: F_s)
 
 
 def new_records(n_rows: int, n_fasteners: int, n_springs: int) -> Records:
@@ -166,6 +178,7 @@ def new_records(n_rows: int, n_fasteners: int, n_springs: int) -> Records:
         compression_min=np.full(n_springs, np.inf),
         rail_max=np.full(n_fasteners, -np.inf),
         slab_max=np.full(n_springs, -np.inf),
+        base_max=np.full(n_springs, -np.inf),
     )
 
 
@@ -297,17 +310,22 @@ def _at_supports(q, v, fold_index, fold_sign, amp, fold_q, fold_v, buf, z, zdot)
 
 
 @numba.njit(cache=True)
-def _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs):
-    """Subgrade reactions F_s (no tension), fastener forces F_p and net slab loads ``gs``."""
-    for j in range(bz.shape[0]):
-        d = bz[j] - settlement[j]
-        f = 0.0
-        if d > 0.0:
-            f = k_s * d + c_s * bv[j]
-            if f < 0.0:
-                f = 0.0  # the subgrade damper must not pull
-        fs[j] = f
-        gs[j] = -f
+def _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs,
+                    winkler):  # fmt: skip
+    """Subgrade reactions F_s (no tension), fastener forces F_p and net slab loads ``gs``.
+
+    Without ``winkler`` the soil layer has already filled ``fs`` and ``gs``.
+    """
+    if winkler:
+        for j in range(bz.shape[0]):
+            d = bz[j] - settlement[j]
+            f = 0.0
+            if d > 0.0:
+                f = k_s * d + c_s * bv[j]
+                if f < 0.0:
+                    f = 0.0  # the subgrade damper must not pull
+            fs[j] = f
+            gs[j] = -f
     for i in range(rz.shape[0]):
         js = (i + 1) * n_sub - 1
         f = k_p * (rz[i] - bz[js] + shims[i]) + c_p * (rv[i] - bv[js])
@@ -491,6 +509,11 @@ def simulate(state, inputs, rec):
     b_w2, b_c, b_idx, b_sgn = slab.omega2, slab.weight, slab.fold_index, slab.fold_sign
     k_p, c_p, k_s, c_s = sup.fastener_k, sup.fastener_c, sup.spring_k, sup.spring_c
     n_sub, shims, settlement = sup.springs_per_bay, sup.shims, sup.settlement
+    layer, layer_k = sup.layer, sup.layer_constants
+    su, sv, sa = state.soil_u, state.soil_v, state.soil_a
+    if layer and not su.shape[0] == sv.shape[0] == sa.shape[0] == sup.settlement.shape[0]:
+        # numba does not check bounds: a missing soil state would corrupt memory
+        raise ValueError("State.soil_u/soil_v/soil_a need one value per subgrade spring")
     eta, eta_dx, g15 = con.eta, con.eta_dx, con.hertz_g15
     loads, use_loads = con.moving_loads, con.use_moving_loads
     history, extremes, acc_max = rec.history, rec.wheel_extremes, rec.carbody_acc_max
@@ -510,6 +533,7 @@ def simulate(state, inputs, rec):
     buf_f = np.zeros(2 * (n_f + 1), dtype=np.complex128)
     buf_s = np.zeros(2 * (n_s + 1), dtype=np.complex128)
     slab_sin = np.zeros(nm_b)
+    pen, base = np.zeros(n_s), np.zeros(n_s)  # soil layer: contact opening, ground force
     dt = motion.dt
     car_centre0 = motion.x_front0 - offsets[0]
     n_rec = 0
@@ -530,7 +554,10 @@ def simulate(state, inputs, rec):
                       wheel_load)  # fmt: skip
         _at_supports(qr, vr, r_idx, r_sgn, amps[0], g1, g2, buf_f, rz, rv)
         _at_supports(qb, vb, b_idx, b_sgn, amps[1], g3, g4, buf_s, bz, bv)
-        _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs)
+        if layer:
+            soil_contact(layer_k, dt, step > 0, settlement, bz, bv, su, sv, sa, fs, gs, pen, base)
+        _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs,
+                        not layer)  # fmt: skip
         _modal_forces(n_sub, fp, gs, buf_f, buf_s, qf, qg, zf, zs)
         _rail_accelerations(qr, r_w2, r_c, amps[0], r_idx, r_sgn, qf, wheel_load, wheel_sin, ar)
         _slab_accelerations(qb, b_w2, b_c, amps[1], b_idx, b_sgn, qg, ab)
@@ -545,10 +572,16 @@ def simulate(state, inputs, rec):
         _envelope_max(rz, rec.rail_max)
         _envelope_max(fs, rec.spring_max)
         _envelope_min(fs, rec.spring_min)
-        _compression_min(bz, settlement, rec.compression_min)
+        if layer:
+            _envelope_min(pen, rec.compression_min)
+            _envelope_max(base, rec.base_max)
+        else:
+            _compression_min(bz, settlement, rec.compression_min)
         _envelope_max(bz, rec.slab_max)
         if step % motion.record_every == 0 and n_rec < history.shape[0]:
             _record_row(history[n_rec], t, wheel_x, wheel_force, wheel_inside, wheel_zr, av, qb,
                         length, amps, slab_sin)  # fmt: skip
             n_rec += 1
+    if not layer:
+        rec.base_max[:] = rec.spring_max  # the bare spring passes its force straight on
     return n_rec

@@ -290,13 +290,25 @@ class LongTermSimulation:
 
     # ------------------------------------------------------------------------------------
     def initial_state(self) -> LongTermState:
-        """The state before any traffic: the configured settlement, no shims, no lift."""
+        """The state at opening: the configured settlement, no shims, no lift.
+
+        With ``loop.initial_cycles`` N₀ > 0 every column (and the reference column) starts
+        with the strain of N₀ load cycles under the reference pressure: the soil has been
+        worked before opening, the configured profile is the one at opening (the differential
+        settlement starts at zero) and passes count from opening.
+        """
         n_s, n_slices = self.system.layout.n_springs, len(self.column.thickness)
+        reference_strain = np.zeros(n_slices)
+        n0 = self.params.loop.initial_cycles
+        if n0 > 0.0:
+            reference_strain = self.column.strain_after(
+                reference_strain[None, :], self.reference_rate, n0
+            )[0]
         return LongTermState(
             iteration=0,
             passes=0.0,
-            strain=np.zeros((n_s, n_slices)),
-            reference_strain=np.zeros(n_slices),
+            strain=np.tile(reference_strain, (n_s, 1)),
+            reference_strain=reference_strain,
             lift=np.zeros(n_s),
             shims=np.zeros(self.system.layout.n_fasteners),
             external_settlement=np.zeros(n_s),

@@ -252,6 +252,19 @@ class LoopParams(Validated):
     max_iterations: int = param(
         "", "safety stop", default=2000, lo=1, hi=1000000, plausible=(1, 1000000)
     )
+    initial_cycles: float = param(
+        "load cycles",
+        "N₀, equivalent load cycles of the undisturbed track before opening (settlement "
+        "observation, commissioning) [A] 0 = counted from zero; ≤ 1e7 (≈ 7 years of the "
+        "default traffic)",
+        default=0.0,
+        lo=0,
+        hi=1e9,
+        plausible=(0.0, 1e7),
+        doc="every column starts with the strain of N₀ cycles under the reference (flat-track) "
+        "stress, so the configured profile is the one at opening and the first cycles after "
+        "it follow the hardened branch of the power law",
+    )
 
     def _check(self) -> None:
         if self.max_passes < self.min_passes:

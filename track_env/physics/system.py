@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from track_env.physics import kernel
+from track_env.physics import kernel, soil_layer
 from track_env.physics.condition import (
     SETTLEMENT_LIMIT,
     SETTLEMENT_MEANING,
@@ -245,6 +245,7 @@ class TrackSystem:
             np.zeros(lay.rail_modes),
             start.slab_modal.copy(),
             np.zeros(lay.slab_modes),
+            *self.soil_state(start),
         )
         rec = kernel.new_records(n_steps // every + 1, lay.n_fasteners, lay.n_springs)
         n_rec = kernel.simulate(state, inputs, rec)
@@ -275,6 +276,12 @@ class TrackSystem:
         self.check_condition(condition)
         m, lay = self.model, self.layout
         w0, w1 = lay.window
+        dt = float(self.config.numerics.time_step if time_step is None else time_step)
+        layer = self.layer_constants()
+        if layer is not None:
+            soil_layer.check_time_step(
+                layer, self.config.track.concrete.mass_per_length / 2, lay.spring_spacing, dt
+            )
         return kernel.Inputs(
             vehicle=kernel.Vehicle(
                 mass=m.vehicle_mass,
@@ -296,6 +303,8 @@ class TrackSystem:
                 springs_per_bay=int(lay.subgrade_springs_per_bay),
                 shims=np.ascontiguousarray(condition.shims),
                 settlement=np.ascontiguousarray(condition.settlement),
+                layer=layer is not None,
+                layer_constants=tuple(layer) if layer is not None else (0.0, 1.0, 0.0, 1.0, 0.0),
             ),
             contact=kernel.Contact(
                 hertz_g15=float(m.hertz_g) ** 1.5,
@@ -307,13 +316,34 @@ class TrackSystem:
             motion=kernel.Motion(
                 x_front0=float(front_start),
                 speed=float(speed),
-                dt=float(self.config.numerics.time_step if time_step is None else time_step),
+                dt=dt,
                 n_steps=int(n_steps),
                 record_every=int(self.config.numerics.record_every),
                 window_start=float(w0),
                 window_end=float(w1),
             ),
         )
+
+    def layer_constants(self) -> soil_layer.LayerConstants | None:
+        """Per-spring soil-layer constants, or None for the bare Winkler subgrade."""
+        sub = self.config.track.subgrade
+        if sub.contact_model != "soil_layer":
+            return None
+        m = self.model
+        return soil_layer.layer_constants(
+            m.spring_k,
+            m.spring_c,
+            m.spring_area,
+            sub.layer_mass_per_area,
+            sub.layer_contact_stiffness_ratio,
+        )
+
+    def soil_state(self, start: StaticState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Soil-layer DOFs (u, u̇, ü per spring) in equilibrium with ``start``; empty without."""
+        layer = self.layer_constants()
+        if layer is None:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        return soil_layer.initial_soil_state(start.subgrade_force, layer)
 
     # ------------------------------------------------------------------------------------
     def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond):

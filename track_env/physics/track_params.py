@@ -162,7 +162,12 @@ class ConcreteParams(Validated):
 
 @dataclass(frozen=True)
 class SubgradeParams(Validated):
-    """Non-tension Winkler subgrade under the concrete layer (full track width)."""
+    """Non-tension subgrade under the concrete layer (full track width).
+
+    ``contact_model: winkler`` (default): bare compression-only spring-dampers to rigid ground.
+    ``soil_layer``: each carries a participating soil mass, touched through a non-tension
+    contact; the split keeps the static stiffness k_s (physics/soil_layer.py).
+    """
 
     name: str = param("", "")
     reaction_modulus: float = param(
@@ -174,6 +179,32 @@ class SubgradeParams(Validated):
     )
     damping_per_area: float = param(
         "N·s/m³", "[A] 0 = undamped (allowed); order 1e5", lo=0, plausible=(0.0, 1e7)
+    )
+    contact_model: str = param(
+        "",
+        "winkler: bare non-tension spring-dampers to rigid ground; soil_layer: a soil mass on "
+        "the same spring-damper, touched through a non-tension contact (physics/soil_layer.py)",
+        default="winkler",
+        choices=("winkler", "soil_layer"),
+    )
+    layer_mass_per_area: float = param(
+        "kg/m²",
+        "soil_layer only: participating soil mass ρ·h_eff [A] ρ 1800–2200 kg/m³ × h_eff "
+        "0.05–5 m; 0 = massless (the Winkler limit, code only)",
+        default=1000.0,
+        lo=0,
+        hi=1e5,
+        plausible=(100.0, 1e4),
+    )
+    layer_contact_stiffness_ratio: float = param(
+        "",
+        "soil_layer only: k_c/k_s, the contact's share of the layer compliance is 1/r [A]; "
+        "2 = mass at mid-compliance, large = penalty contact",
+        default=2.0,
+        lo=1,
+        lo_open=True,
+        hi=1e6,
+        plausible=(1.1, 1000.0),
     )
 
 

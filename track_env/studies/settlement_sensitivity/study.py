@@ -4,12 +4,15 @@ Per combination: :func:`calibrate` on the flat track, then each scenario's basel
 paper-baseline study's :func:`run_scenario`, one resumable folder per scenario under
 ``out/<combination>/``), then the one findings criterion, :func:`findings`. A combination's
 summary (calibration, verdicts per scenario, the full findings) is written as
-``out/<combination>/summary.json`` when it is complete.
+``out/<combination>/summary.json`` when it is complete; with ``resume`` a complete summary of
+the same numerics, horizon and scenarios is reused as it stands (its runs are not reopened, so
+a sweep continues even after a config key was added, which changes the runs' fingerprints).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 from collections.abc import Sequence
 from pathlib import Path
@@ -74,6 +77,17 @@ def run_combination(
         The combination's summary (also written to its folder).
     """
     folder = out / combo.name
+    done = folder / SUMMARY_FILE
+    if resume and done.exists():
+        summary = json.loads(done.read_text())
+        covered = set(summary["scenarios"]) | set(summary["unfinished_years"])
+        if (
+            summary["numerics"] == numerics
+            and summary["years"] == years
+            and covered == set(scenarios)
+        ):
+            logger.info("%s: finished before, summary reused", combo.name)
+            return summary
     flat = load_config("flat", numerics=numerics)
     cal: Calibration = calibrate(flat, combo)
     logger.info("%s: strength scale %.4f", combo.name, cal.strength_scale)
