@@ -165,3 +165,19 @@ def test_models_of_equal_grids_share_one_network_call(monkeypatch) -> None:
     monkeypatch.setattr(group, "inference", lambda *a: calls.append(a[0].shape) or forward(*a))
     group.run_batch(models, [s.condition for s in systems])
     assert len(calls) == 1 and calls[0][0] == 3 and calls[0][2] == systems[0].layout.n_springs
+
+
+def test_a_soil_layer_subgrade_refuses_the_weights_and_the_winkler_default_keeps_them() -> None:
+    """The weights imitate the bare Winkler contact: its new options left at Winkler keep the
+    fingerprint of weights made before they existed; a soil layer is another physics."""
+    from track_env.surrogate.model_card import physics_mismatch  # noqa: PLC0415
+
+    _, meta = load_weights(DEFAULT_WEIGHTS)
+    cfg = load_config("cosine_l20m_a10mm", numerics="fast")
+    assert physics_mismatch(TrackSystem(cfg), meta) == []
+    for change in ({"contact_model": "soil_layer"}, {"layer_mass_per_area": 500.0}):
+        sub = dataclasses.replace(cfg.track.subgrade, **change)
+        other = dataclasses.replace(cfg, track=dataclasses.replace(cfg.track, subgrade=sub))
+        # a layer mass under the Winkler contact does nothing: same physics, same weights
+        expect = ["track"] if change.get("contact_model") == "soil_layer" else []
+        assert physics_mismatch(TrackSystem(other), meta) == expect

@@ -59,6 +59,12 @@ def physics_fingerprint(system: TrackSystem) -> dict[str, str]:
     track = dataclasses.asdict(cfg.track)
     for d in (vehicle, track):
         d.pop("name", None)
+    subgrade = track.get("subgrade", {})
+    if subgrade.get("contact_model", "winkler") == "winkler":
+        # the soil-layer options do nothing under the bare Winkler contact: leaving them out
+        # keeps the fingerprint of weights made before they existed
+        for key in [k for k in subgrade if k == "contact_model" or k.startswith("layer_")]:
+            subgrade.pop(key)
     numerics = {k: getattr(cfg.numerics, k) for k in DYNAMIC_NUMERICS}
     return {"vehicle": _digest(vehicle), "track": _digest(track), "numerics": _digest(numerics)}
 
