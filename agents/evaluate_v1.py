@@ -167,7 +167,7 @@ def _model_spec(name: str) -> tuple[str, str]:
             "nor a saved model file"
         )
     label = path.name.removesuffix(".zip")
-    if label in ("model", "best_model"):
+    if label in ("model", "best_model", "bc_model"):
         label = f"{path.resolve().parent.name}/{label}"
     return label, str(path.resolve())
 
