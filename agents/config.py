@@ -27,9 +27,8 @@ strings). Keys:
 * ``eval_freq``, ``checkpoint_freq``, ``log_freq`` in environment steps (all workers
   together; 0 turns evaluation / checkpoints / progress lines off), ``n_eval_episodes``,
   ``n_eval_envs`` (``null``: ``min(n_eval_episodes, n_envs)``).
-* ``warm_start``: ``null`` (default) or a behaviour-cloning block (:mod:`agents.warm_start_config`).
-
-Integer keys accept integral floats (``n_timesteps: 2.0e5``), as RL Zoo files often write them.
+* ``warm_start``: null or a cloning block (:mod:`agents.warm_start_config`). Integer keys
+  accept integral floats (``n_timesteps: 2.0e5``), as RL Zoo files write them.
 
 RL Zoo: :func:`from_rl_zoo` reads one entry of a zoo hyperparameter file (keyed by env id,
 ``configs/agents/rl_zoo/maskable_ppo.yml``), so ``rl_zoo3.train`` and ``track-env train`` agree.
@@ -169,8 +168,7 @@ class AgentConfig(Validated):
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and act not in ACTIVATIONS:
             raise ConfigError("policy_kwargs.activation_fn", act, ", ".join(ACTIVATIONS))
-        if self.warm_start is not None:
-            check_warm_start(self.warm_start, self.algo, self.env_id, self.env_kwargs)
+        check_warm_start(self.warm_start, self.algo, self.env_id, self.env_kwargs)  # None: ok
 
     def algo_kwargs(self) -> dict[str, Any]:
         """The algorithm arguments that were given (``None`` ones left out)."""

@@ -5,24 +5,19 @@ trains one agent from an agent config (:mod:`agents.config`: ``configs/agents/NA
 a path) into a run folder (:mod:`agents.run_folder` lists its files). Load the result with
 :func:`agents.policy.load_agent`.
 
-Seeds (:mod:`agents.seeds`: training may only use :data:`~agents.seeds.TRAIN_SEEDS`
-0 … 9 999; 100 000 and up are reserved for the final :func:`agents.evaluate.evaluate`).
-Training worker ``w`` (of ``n_envs`` ≤ 100) is seeded once with ``seed * 100 + w``, so
-``seed`` is 0 … 89 (a resumed session seeds them again with the same values). The
-evaluation during training is a *validation* on held-out episodes: its worker ``k`` is reset
-with seed ``VALIDATION_SEED_BASE + k`` = ``9000 + k`` before *every* evaluation, so that
-every evaluation scores the same episodes (with ``n_eval_envs = n_eval_episodes`` episode
-``i`` is exactly ``reset(seed=9000 + i)``). These are disjoint from the training seeds and
-from the evaluation seeds, so ``best_model.zip`` is never selected on the episodes it is
-finally evaluated on. Torch, NumPy and ``random`` are seeded with ``seed``.
+Seeds (:mod:`agents.seeds`): training uses only :data:`~agents.seeds.TRAIN_SEEDS`; worker
+``w`` (of ``n_envs`` ≤ 100) is seeded once with ``seed * 100 + w`` (``seed`` 0 … 89, again so
+on resume). The evaluation during training is a *validation*: worker ``k`` is reset with
+``9000 + k`` before every evaluation, so every evaluation scores the same held-out episodes,
+disjoint from training and evaluation seeds (``best_model.zip`` is never selected on the
+episodes it is finally evaluated on). Torch, NumPy and ``random`` are seeded with ``seed``.
 
 Vector env (``vec_env``), training and validation alike, under a ``VecMonitor``: ``subproc``,
 one process per worker (in-process for one); ``batched`` (v1 ids), bare ``TrackMaintenanceEnvV1``
 (numerics from the id) in this process under :class:`~track_env.env.batched.BatchedVecEnvV1`:
 the surrogate's network runs once per round of passes for all workers, not once per pass.
 
-Warm start (``warm_start`` in the config): a fresh run first clones a v1 rule into the
-policy on the training env (:mod:`agents.warm_start`); a resumed run never does it again.
+Warm start (``warm_start``): a fresh run first clones a v1 rule (:mod:`agents.warm_start`).
 
 Normalisation. The training ``VecNormalize`` updates its running statistics; the evaluation
 one (``training=False``, ``norm_reward=False``) gets a copy of them before every evaluation

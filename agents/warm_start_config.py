@@ -71,11 +71,11 @@ class WarmStartConfig(Validated):
 
 def check_warm_start(
     data: Any, algo: str, env_id: str, env_kwargs: Mapping[str, Any], file: str | None = None
-) -> WarmStartConfig:
-    """The validated ``warm_start`` block of an agent config.
+) -> WarmStartConfig | None:
+    """The validated ``warm_start`` block of an agent config (None: no warm start).
 
     Args:
-        data: the block (a mapping).
+        data: the block (a mapping), or None.
         algo: the config's ``algo``.
         env_id: the config's ``env_id``.
         env_kwargs: the config's ``env_kwargs``.
@@ -85,6 +85,8 @@ def check_warm_start(
         ConfigError: a bad key or value (named ``warm_start.KEY``), or a config the warm start
             cannot serve (another algorithm, a v0 id, the ``dict`` observation).
     """
+    if data is None:
+        return None
     if algo != "maskable_ppo":
         raise ConfigError("warm_start", data, f"null for algo {algo!r} (maskable_ppo only)", file)
     if env_id not in ENV_IDS_V1:
