@@ -99,15 +99,7 @@ def test_flat_track_pass_starts_in_static_equilibrium(track_system):
             system.condition, front_start=front, speed=0.0, time_step=1e-4, n_steps=1
         )
         inputs = inputs._replace(motion=inputs.motion._replace(dt=1.0))
-        state = K.State(
-            st.vehicle.copy(),
-            np.zeros(10),
-            st.rail_modal.copy(),
-            np.zeros(lay.rail_modes),
-            st.slab_modal.copy(),
-            np.zeros(lay.slab_modes),
-            *system.soil_state(st),
-        )
+        state = system.kernel_state(st)
         K.simulate(state, inputs, K.new_records(2, lay.n_fasteners, lay.n_springs))
         out[label] = state.vb
         scale = float(np.max(np.abs(inputs.slab.weight)))  # self-weight term of a₀

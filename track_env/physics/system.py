@@ -238,15 +238,7 @@ class TrackSystem:
             time_step=dt,
             n_steps=n_steps,
         )
-        state = kernel.State(
-            start.vehicle.copy(),
-            np.zeros(10),
-            start.rail_modal.copy(),
-            np.zeros(lay.rail_modes),
-            start.slab_modal.copy(),
-            np.zeros(lay.slab_modes),
-            *self.soil_state(start),
-        )
+        state = self.kernel_state(start)
         rec = kernel.new_records(n_steps // every + 1, lay.n_fasteners, lay.n_springs)
         n_rec = kernel.simulate(state, inputs, rec)
         result = self._result(speed_kmh, dt, n_steps, rec, n_rec, track_only, cond)
@@ -344,6 +336,19 @@ class TrackSystem:
         if layer is None:
             return np.zeros(0), np.zeros(0), np.zeros(0)
         return soil_layer.initial_soil_state(start.subgrade_force, layer)
+
+    def kernel_state(self, start: StaticState) -> kernel.State:
+        """The kernel's state at rest in ``start``: static displacements, zero velocities."""
+        lay = self.layout
+        return kernel.State(
+            start.vehicle.copy(),
+            np.zeros(10),
+            start.rail_modal.copy(),
+            np.zeros(lay.rail_modes),
+            start.slab_modal.copy(),
+            np.zeros(lay.slab_modes),
+            *self.soil_state(start),
+        )
 
     # ------------------------------------------------------------------------------------
     def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond):

@@ -71,15 +71,7 @@ def pass_records(system: TrackSystem, condition: TrackCondition) -> kernel.Recor
     n_steps = max(1, math.ceil((lay.front_wheel_end - x0) / (speed * dt)))
     start = system.static_state(condition, vehicle_front_x=x0)
     inputs = system.kernel_inputs(condition, front_start=x0, speed=speed, n_steps=n_steps)
-    state = kernel.State(
-        start.vehicle.copy(),
-        np.zeros(10),
-        start.rail_modal.copy(),
-        np.zeros(lay.rail_modes),
-        start.slab_modal.copy(),
-        np.zeros(lay.slab_modes),
-        *system.soil_state(start),
-    )
+    state = system.kernel_state(start)
     every = system.config.numerics.record_every
     rec = kernel.new_records(n_steps // every + 1, lay.n_fasteners, lay.n_springs)
     kernel.simulate(state, inputs, rec)
