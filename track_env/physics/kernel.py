@@ -84,6 +84,10 @@ class Beam(NamedTuple):
     fold_sign: np.ndarray  # ±1 or 0 for each mode
 
 
+NO_LAYER = (0.0, 1.0, 0.0, 1.0, 0.0)
+"""Soil-layer constants of the bare Winkler subgrade (unused; finite so nothing divides by 0)."""
+
+
 class Supports(NamedTuple):
     """Fasteners (one per rail seat) and subgrade springs (per bay) with the track condition."""
 
@@ -96,7 +100,7 @@ class Supports(NamedTuple):
     settlement: np.ndarray  # subgrade surface settlement at each spring [m], downward positive
     # optional soil layer (soil_layer.py); with layer False the bare Winkler springs above
     layer: bool = False
-    layer_constants: tuple = (0.0, 1.0, 0.0, 1.0, 0.0)  # (m_s, k_g, c_g, k_c, c_c) [kg, N/m, N·s/m]
+    layer_constants: tuple = NO_LAYER  # (m_s, k_g, c_g, k_c, c_c) [kg, N/m, N·s/m]
 
 
 class Contact(NamedTuple):

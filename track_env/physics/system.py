@@ -296,7 +296,7 @@ class TrackSystem:
                 shims=np.ascontiguousarray(condition.shims),
                 settlement=np.ascontiguousarray(condition.settlement),
                 layer=layer is not None,
-                layer_constants=tuple(layer) if layer is not None else (0.0, 1.0, 0.0, 1.0, 0.0),
+                layer_constants=kernel.NO_LAYER if layer is None else tuple(layer),
             ),
             contact=kernel.Contact(
                 hertz_g15=float(m.hertz_g) ** 1.5,
