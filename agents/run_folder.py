@@ -117,6 +117,11 @@ def _plain(obj: Any) -> Any:
     return json.loads(json.dumps(obj, default=str))
 
 
+ENV_KEYS_BEFORE: dict[str, Any] = {"longterm": "env_v1"}
+"""Env config keys added since runs were first saved → the value a ``run.json`` without the key
+ran with (before ``longterm`` existed every env ran on what is now ``configs/longterm/env_v1``)."""
+
+
 def settings_differ(saved: Mapping[str, Any], cfg: Mapping[str, Any], env: Mapping) -> list[str]:
     """Settings that differ between a ``run.json`` and this call.
 
@@ -132,7 +137,7 @@ def settings_differ(saved: Mapping[str, Any], cfg: Mapping[str, Any], env: Mappi
     old = {k: v for k, v in saved["config"].items() if k not in RESUMABLE_KEYS}
     new = _plain({k: v for k, v in cfg.items() if k not in RESUMABLE_KEYS})
     keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-    if _plain(env) != saved["env_config"]:
+    if _plain(env) != {**ENV_KEYS_BEFORE, **saved["env_config"]}:
         keys.append("env_config (resolved)")
     return keys
 

@@ -43,6 +43,8 @@ from track_env.env.observation_v1 import (
     segment_reduce,
     split_observation,
 )
+from track_env.env.scenario import base_config
+from track_env.io.config_loader import load_config
 from track_env.physics.longterm import LongTermSimulation
 from track_env.physics.validation import ConfigError
 
@@ -451,3 +453,11 @@ def test_surrogate_id_counts_its_passes_in_info() -> None:
     _, _, _, _, info = env.step(env.action_space.sample() * 0)
     counts = info["pass_model"]
     assert counts["surrogate"] + counts["fallback"] == 1 + len(info["iterations"])
+
+
+def test_the_env_runs_on_its_frozen_long_term_law():
+    """v1 keeps the law it was built and trained on, whatever the physics default becomes."""
+    law = base_config(load_env_config_v1("v1"), "fast").longterm.settlement
+    assert law.stress_measure == "amplitude" and law.strength_scale == 1.0
+    physics_default = load_config("flat").longterm.settlement
+    assert physics_default.stress_measure != law.stress_measure

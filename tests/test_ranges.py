@@ -46,7 +46,15 @@ def _shipped(kind: str, name: str) -> dict[str, Any]:
 
 
 TRACK = _shipped("tracks", "crts1_double_block")
-LONGTERM = _shipped("longterm", "default")
+# the default law is env_v1's soils and traffic with its own settlement keys (a `base:` file)
+_DEFAULT_LAW = _shipped("longterm", "default")
+LONGTERM = {
+    **_shipped("longterm", _DEFAULT_LAW["base"]),
+    "settlement": {
+        **_shipped("longterm", _DEFAULT_LAW["base"])["settlement"],
+        **_DEFAULT_LAW["settlement"],
+    },
+}
 SCENARIO = _shipped("scenarios", "cosine_l20m_a10mm")
 
 REFERENCE: dict[type, dict[str, Any]] = {

@@ -87,6 +87,18 @@ def test_run_folders_from_before_vec_env_still_resume(tmp_path: Path):
         _check_same_run(saved_v1, batched, build_env_config(batched), 0, tmp_path)
 
 
+def test_runs_saved_before_the_env_named_its_law_resume_only_on_that_law(tmp_path):
+    """A run.json without env_config.longterm ran on env_v1: it resumes on it, not on another."""
+    cfg = validate_agent_config({**BASE, "env_id": V1, "env_config": "v1"})
+    env = build_env_config(cfg)
+    assert env.longterm == "env_v1"
+    old_env = {k: v for k, v in dataclasses.asdict(env).items() if k != "longterm"}
+    saved = {"config": cfg.to_dict(), "env_config": old_env, "seed": 0}
+    _check_same_run(saved, cfg, env, 0, tmp_path)  # no error
+    with pytest.raises(ConfigError, match=r"env_config \(resolved\)"):
+        _check_same_run(saved, cfg, dataclasses.replace(env, longterm=None), 0, tmp_path)
+
+
 def test_batched_vec_env_builds_bare_envs_of_the_ids_numerics():
     cfg = validate_agent_config(
         {

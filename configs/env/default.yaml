@@ -2,6 +2,7 @@
 # CRTS I track under Zhai's passenger car at 350 km/h.
 # Every cost figure is an assumption [A]: no public source was found (track_env/physics/README.md §5).
 scenario: flat                 # base scenario: vehicle, track, long-term law (configs/scenarios)
+longterm: env_v1               # long-term law frozen with this env id (configs/longterm/env_v1.yaml); null: the scenario's
 zone_length: 50.0             # m, monitored zone (the model's evaluation window); the model adds margins and run-in [A]
 n_segments: 8                  # maintenance segments over the monitored zone (≈ 6 m each) [A]
 horizon_years: 30.0            # year, episode length [A]

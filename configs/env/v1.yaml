@@ -3,6 +3,7 @@
 # Every cost, rate and range is an assumption [A]: no public source was found (track_env/physics/README.md §5).
 # Each stochastic feature has `enabled`; with all of them false a do-nothing episode is the standalone long-term run.
 scenario: flat                 # base scenario: vehicle, track, long-term law (configs/scenarios)
+longterm: env_v1               # long-term law frozen with this env id (configs/longterm/env_v1.yaml); null: the scenario's
 zone_length: 50.0              # m, monitored zone (the model's evaluation window) [A]
 n_segments: 8                  # maintenance segments over the monitored zone (≈ 6 m each) [A]
 horizon_years: 30.0            # year, episode length = service life considered [A]

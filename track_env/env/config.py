@@ -95,6 +95,12 @@ class EnvConfig(Validated):
     costs: CostParams = param("", "")
     safety: SafetyParams = param("", "")
     reward_scale: float = param("1/currency", "reward = −cost × scale", lo=0, lo_open=True)
+    longterm: str | None = param(
+        "",
+        "long-term law (configs/longterm) in place of the scenario's: the env version's own, "
+        "frozen with its id; null: the scenario's (the physics default)",
+        default=None,
+    )
 
 
 def load_env_config(name_or_path: str | Path) -> EnvConfig:

@@ -93,6 +93,12 @@ class EnvConfigV1(Validated):
     costs: CostParamsV1 = param("", "costs [A]")
     safety: SafetyParams = param("", "")
     reward_scale: float = param("1/currency", "reward = −cost × scale", lo=0, lo_open=True)
+    longterm: str | None = param(
+        "",
+        "long-term law (configs/longterm) in place of the scenario's: the env version's own, "
+        "frozen with its id; null: the scenario's (the physics default)",
+        default=None,
+    )
 
     def _check(self) -> None:
         dt = self.decision_interval_years

@@ -50,9 +50,10 @@ def base_config(env: EnvConfig, numerics: str) -> ScenarioConfig:
 
     The model is sized so that its evaluation window is the monitored zone, whatever the
     preset's margins: the observation then has the same meaning in every fidelity preset.
-    The long-term loop takes the env's threshold, horizon and largest decision interval.
+    The long-term loop takes the env's threshold, horizon and largest decision interval, and
+    its law from ``env.longterm`` where the env config names one (an env id's frozen law).
     """
-    base = load_config(env.scenario, numerics=numerics)
+    base = load_config(env.scenario, numerics=numerics, longterm=env.longterm)
     num = base.numerics
     length = env.zone_length + 2 * num.boundary_margin + 2 * base.vehicle.wheel_span + num.run_in
     d = base.track.fastener.spacing

@@ -277,7 +277,9 @@ def _load_section(
     )
 
 
-def load_config(name_or_path: str | Path, *, numerics: str | None = None) -> ScenarioConfig:
+def load_config(
+    name_or_path: str | Path, *, numerics: str | None = None, longterm: str | None = None
+) -> ScenarioConfig:
     """Load and validate one scenario.
 
     Args:
@@ -286,6 +288,8 @@ def load_config(name_or_path: str | Path, *, numerics: str | None = None) -> Sce
             ``config_dir()/scenarios/<name>.yaml``.
         numerics: a numerics preset name (e.g. ``"fast"``) that replaces the scenario's whole
             ``numerics`` section, overrides included.
+        longterm: a long-term law name (``configs/longterm``) that replaces the scenario's
+            ``longterm`` section (e.g. ``"env_v1"``, the law the maintenance envs are frozen on).
 
     Returns:
         The frozen, validated scenario; ``source_file`` is the resolved path of the file and
@@ -314,6 +318,12 @@ def load_config(name_or_path: str | Path, *, numerics: str | None = None) -> Sce
                 "a numerics preset name: " + ", ".join(list_configs("numerics")),
             )
         data["numerics"] = numerics
+    if longterm is not None:
+        if not isinstance(longterm, str):
+            raise ConfigError(
+                "longterm", longterm, "a long-term law name: " + ", ".join(list_configs("longterm"))
+            )
+        data["longterm"] = longterm
     for section, (kind, _) in _SECTIONS.items():
         if section not in data and section in _OPTIONAL_SECTIONS:
             data[section] = _OPTIONAL_SECTIONS[section]
