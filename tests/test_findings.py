@@ -1,11 +1,15 @@
 """The abstract's findings on the no-maintenance baseline, fast preset, 30 years.
 
 The criteria are the study's (:mod:`track_env.studies.paper_baseline.findings`), the same
-function the reproduction script prints; the test pins per scenario which way each falls.
-What the model shows is pinned here, including where it departs from the abstract: with a
-severe unsupported area the gap depth and the stress peaks fall, but the unsupported length
-does not shrink and the rail profile (and car-body acceleration) worsen, because the contact
-shoulders settle and the concrete layer sinks into a widening trough.
+function the reproduction script prints; the test pins per scenario which way each falls under
+the physics default (peak stress measure, calibrated strengths; issue 12's choice). What the
+model shows is pinned here, including where it departs from the abstract:
+
+* finding 1 holds on the 40 m waves only, and only just (ratios 0.047 and 0.049 against the 5 %
+  bound); the shallow-gapped λ 20 m / A 10 mm wave changes by 16 % of its amplitude;
+* finding 3 holds for every response of both 20 m waves, but on the 10 m waves the car-body
+  acceleration and the 10 m chord grow: the gap closes while the contact shoulders settle and
+  the concrete layer sinks into a widening trough that the rail follows.
 """
 
 from __future__ import annotations
@@ -14,8 +18,10 @@ import pytest
 
 from track_env.studies.paper_baseline import SEVERE_GAP_MM, SMALL_RATIO, findings, run_scenario
 
-SEVERE = ("cosine_l10m_a10mm", "cosine_l10m_a20mm")
+TEN_M = ("cosine_l10m_a10mm", "cosine_l10m_a20mm")
+SEVERE = (*TEN_M, "cosine_l20m_a20mm")
 MILD = ("cosine_l20m_a10mm", "cosine_l40m_a10mm", "cosine_l40m_a20mm")
+SMALL = ("cosine_l40m_a10mm", "cosine_l40m_a20mm")
 SCENARIOS = SEVERE + MILD
 
 pytestmark = pytest.mark.slow
@@ -40,8 +46,10 @@ def test_increments_are_small_without_severe_unsupported_areas(results, found) -
         assert inc.severe_gap == (name in SEVERE), name
         # the one criterion: small ⇔ ratio ≤ SMALL_RATIO; it holds exactly where no severe gap
         assert inc.small == (inc.ratio <= SMALL_RATIO)
-        assert inc.small == (name in MILD), (name, inc.ratio)
-    assert found.small_increments.holds_without_severe_gaps
+        assert inc.small == (name in SMALL), (name, inc.ratio)
+    # departure pinned: the shallow gap of λ 20 m / A 10 mm (0.08 mm) is not severe, yet the
+    # wave changes by 16 % of its amplitude under the peak measure (3 % under amplitude)
+    assert not found.small_increments.holds_without_severe_gaps
     assert not found.small_increments.holds
 
 
@@ -51,31 +59,48 @@ def test_severe_unsupported_areas_evolve_most(results, found) -> None:
     assert severe == set(SEVERE) and mild == set(MILD)
     evo = found.evolution
     assert evo.every_severe_gap_above_every_other
+    change = {n: r.max_abs_profile_change_mm for n, r in results.items()}
     rel = {e.scenario: e.relative_profile_change for e in evo.ranking_by_change}
-    assert min(rel[n] for n in severe) > 5 * max(rel[n] for n in mild)
-    assert [e.scenario for e in evo.ranking_by_change][:2] == sorted(
-        SEVERE, key=lambda n: -results[n].max_abs_profile_change_mm
+    # separated, by a factor 1.7 in millimetres (2.81 vs 1.63 mm) and barely relative to A
+    assert min(change[n] for n in severe) > 1.5 * max(change[n] for n in mild)
+    assert min(rel[n] for n in severe) > max(rel[n] for n in mild)
+    assert [e.scenario for e in evo.ranking_by_change][:3] == sorted(
+        SEVERE, key=lambda n: -change[n]
     )
+
+
+RESPONSES = (
+    "subgrade_stress_max_kPa",
+    "wheel_rail_force_max_kN",
+    "wheel_unloading_rate",
+    "unsupported_length_m",
+    "gap_max_mm",
+    "gap_area_mm_m",
+    "carbody_acceleration_max_ms2",
+    "rail_chord10m_offset_max_mm",
+)
 
 
 @pytest.mark.parametrize("name", SEVERE)
 def test_abnormal_responses_of_a_gap_are_alleviated(results, found, name) -> None:
     ini, fin = results[name].initial, results[name].final
-    assert fin["subgrade_stress_max_kPa"] < 0.8 * ini["subgrade_stress_max_kPa"]
+    assert fin["subgrade_stress_max_kPa"] < 0.7 * ini["subgrade_stress_max_kPa"]
     assert fin["gap_max_mm"] < 0.6 * ini["gap_max_mm"]
+    assert fin["wheel_unloading_rate"] < 0.75 * ini["wheel_unloading_rate"]
     _, res = found.scenario(name)
     assert res is not None
-    for key in ("subgrade_stress_max_kPa", "gap_max_mm"):
-        assert res.signs[key] == "down", key
-    # the peak wheel–rail force of the shallower 10 m wave stays within 0.5 % (full preset,
-    # 30 years: 60.04 → 59.91 kN, −0.23 %; fast −0.34 %), the deeper wave's falls
-    peak_sign = "same" if name == "cosine_l10m_a10mm" else "down"
-    assert res.signs["wheel_rail_force_max_kN"] == peak_sign
-    assert res.signs["wheel_unloading_rate"] == "down"
-    # departures from the abstract, pinned: the trough widens and the rail follows it
-    assert res.signs["unsupported_length_m"] in ("same", "up")
-    assert res.signs["carbody_acceleration_max_ms2"] == "up"
-    assert (name, "carbody_acceleration_max_ms2") in found.responses.increased
+    assert set(res.signs) == set(RESPONSES)
+    grow = (
+        {"carbody_acceleration_max_ms2", "rail_chord10m_offset_max_mm"} if name in TEN_M else set()
+    )
+    for key in RESPONSES:
+        assert res.signs[key] == ("up" if key in grow else "down"), key
+    # departures from the abstract, pinned: on the 10 m waves the trough widens and the rail
+    # follows it; on λ 20 m / A 20 mm the 107 kN slab contact at the gap edge fades (→ 63 kN)
+    for key in grow:
+        assert (name, key) in found.responses.increased
+    if name == "cosine_l20m_a20mm":
+        assert fin["wheel_rail_force_max_kN"] < 0.7 * ini["wheel_rail_force_max_kN"]
 
 
 def test_a_shallow_gap_closes(results, found) -> None:

@@ -161,8 +161,12 @@ def test_resume_refuses_a_folder_with_other_settings(tmp_path):
         run_baseline(other, tmp_path / "a", years=0.01, resume=True)
 
 
-def test_weak_zone_keeps_settling_faster_than_uniform_soil():
-    cfg = load_config("cosine_l20m_a10mm", numerics="fast")
+# How much faster depends on the law: under env_v1's amplitude measure the uniform soil hardly
+# changes the 20 m wave in 5 years (weak zone ≈ 4×); under the default peak measure the
+# self-weight alone reshapes it (1.42 mm), and the weak zone adds a third (1.87 mm).
+@pytest.mark.parametrize(("law", "factor"), [("env_v1", 3.0), (None, 1.2)])
+def test_weak_zone_keeps_settling_faster_than_uniform_soil(law, factor):
+    cfg = load_config("cosine_l20m_a10mm", numerics="fast", longterm=law)
     lt = cfg.longterm
 
     def change(ratio: float) -> float:
@@ -176,4 +180,4 @@ def test_weak_zone_keeps_settling_faster_than_uniform_soil():
         return float(np.max(np.abs(record.settlement_m - sim.initial_settlement)))
 
     uniform, weak = change(1.0), change(0.7)
-    assert weak > 3 * uniform
+    assert weak > factor * uniform

@@ -84,10 +84,14 @@ def test_mohr_coulomb_strength_grows_with_overburden_as_by_hand():
     np.testing.assert_allclose(scaled.static_strength, 2.5 * expected, rtol=1e-12)
 
 
-def test_default_combination_leaves_the_law_bit_for_bit_unchanged():
-    """configure(default, k = 1) builds the same columns as the shipped config."""
-    cfg = load_config("cosine_l10m_a20mm", numerics="fast")
-    same = configure(cfg, Combination(), 1.0)
+@pytest.mark.parametrize(
+    ("longterm", "label"),
+    [(None, "peak-default-constant-t1"), ("env_v1", "amplitude-default-constant-t1")],
+)
+def test_shipped_combination_leaves_the_law_bit_for_bit_unchanged(longterm, label):
+    """configure(shipped law's combination, its own k) builds the same columns as the config."""
+    cfg = load_config("cosine_l10m_a20mm", numerics="fast", longterm=longterm)
+    same = configure(cfg, Combination.parse(label), cfg.longterm.settlement.strength_scale)
     assert same.longterm.settlement == cfg.longterm.settlement
     x = np.arange(8) * 0.65
     a = SubgradeColumns.from_params(cfg.longterm.settlement, x, 0.65, 3.4)
@@ -234,7 +238,9 @@ def test_initial_cycle_offset_keeps_the_opening_profile_and_slows_the_first_day(
     state = sim.initial_state()
     expected = sim.reference_rate[0] * n0**sim.column.b
     np.testing.assert_allclose(state.reference_strain, expected, rtol=1e-12)
-    np.testing.assert_array_equal(sim.settlement(state), sim.initial_settlement)
+    # equal up to rounding only: the columns' and the reference's settlements are products of
+    # an n-row and a 1-row matrix, which BLAS rounds differently (≈ 1e-19 m here)
+    np.testing.assert_allclose(sim.settlement(state), sim.initial_settlement, rtol=0, atol=1e-15)
     fresh = early_shares(cfg, 0.0, years=0.2)
     first_pass = LongTermSimulation(cfg).system.run_pass().indices
     assert fresh.at_opening["subgrade_stress_max_kPa"] == first_pass["subgrade_stress_max_kPa"]
@@ -320,3 +326,15 @@ def test_resume_reuses_a_finished_summary_and_only_a_matching_one(tmp_path, monk
         study.run_combination(combo, "fast", 10.0, tmp_path, resume=True, scenarios=scen)
     with pytest.raises(AssertionError, match="run again"):
         study.run_combination(combo, "fast", 30.0, tmp_path, resume=False, scenarios=scen)
+
+
+def test_the_physics_default_is_the_calibrated_peak_combination():
+    """configs/longterm/default.yaml is the sweep's pick: peak, default soils, its calibrated k."""
+    flat = load_config("flat", numerics="fast")
+    law = flat.longterm.settlement
+    assert law.stress_measure == "peak" and law.static_strength_model == "constant"
+    cal = calibrate(flat, Combination.parse("peak-default-constant-t1"))
+    assert law.strength_scale == pytest.approx(cal.strength_scale, rel=1e-3)
+    sim = LongTermSimulation(flat)
+    strain = sim.column.strain_after(np.zeros((1, len(sim.column.b))), sim.reference_rate, 4e6)
+    assert sim.column.settlement(strain)[0] * 1e3 == pytest.approx(TARGET_MM, rel=3e-3)

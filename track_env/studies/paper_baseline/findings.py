@@ -44,15 +44,16 @@ __all__ = [
 SMALL_RATIO = 0.05
 """Finding 1: an increment is small if max |Δ profile| ≤ this × the initial amplitude.
 
-Why 5 %. The measured ratios (fast numerics, 30 years) fall in two groups an order of
-magnitude apart: 0.018–0.024 for the supported or barely gapped waves (λ 20 m A 10 mm,
-λ 40 m) and 0.26–0.74 for the waves with a severe gap (λ 10 m, λ 20 m A 20 mm). A bound
-between the groups classifies every case by which group it is in, not by where a number
-happens to fall; 0.05 leaves a factor of two above the largest small ratio and a factor of
-five below the smallest large one. The bound used before, 0.25, sat 3 % below one measured
-ratio (λ 10 m A 20 mm: 0.257), so a small change of numerics or loop threshold could flip
-that case's verdict. 0.05 × a 10 mm wave is 0.5 mm (five settlement-loop thresholds): small
-next to the wave, which is what the abstract's finding says.
+Why 5 %. Fixed before the settlement law was chosen, from the then-default cyclic-amplitude
+measure (fast numerics, 30 years), whose ratios fall in two groups an order of magnitude apart:
+0.018–0.024 for the supported or barely gapped waves (λ 20 m A 10 mm, λ 40 m) and 0.26–0.74
+for the waves with a severe gap (λ 10 m, λ 20 m A 20 mm); 0.05 leaves a factor of two above the
+largest small ratio and five below the smallest large one (0.25, used before, sat 3 % below
+one measured ratio). 0.05 × a 10 mm wave is 0.5 mm (five settlement-loop thresholds): small
+next to the wave, which is what the abstract's finding says. It was kept, not re-fitted, when
+the default became the calibrated peak measure (issue 12): there the 40 m waves give 0.047 and
+0.049, just inside, and every other wave 0.16–0.28, so finding 1's verdict on the 40 m waves
+is a close call under the default law.
 """
 
 SEVERE_GAP_MM = 1.0
