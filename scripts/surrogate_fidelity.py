@@ -17,6 +17,7 @@ is tied to one weights file (``weights.json``): new weights need a new folder.
 
     python scripts/surrogate_fidelity.py --workers 2 --out results/surrogate_fidelity --json
     python scripts/surrogate_fidelity.py --scenarios flat --years 1 --seeds 2 --horizon-years 2
+    python scripts/surrogate_fidelity.py --only longterm --longterm env_v1 --out results/sf_env_v1
 """
 
 from __future__ import annotations
@@ -79,6 +80,7 @@ def _longterm(args, out: Path, digest: str) -> dict[str, Any]:
             digest=digest,
             workers=args.workers,
             progress=progress,
+            longterm=args.longterm,
         )
     return {"scenarios": records, **longterm_summary(records, args.scenarios)}
 
@@ -190,6 +192,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--years", type=float, default=FULL_YEARS, help="long-term years (30)")
     ap.add_argument("--config", default="v1", help="configs/env name or path (env gate)")
+    ap.add_argument(
+        "--longterm",
+        default=None,
+        help="configs/longterm law of the long-term runs (default: the scenarios', the physics "
+        "default; env_v1: the law the surrogate's env runs on). One law per output folder",
+    )
     ap.add_argument("--horizon-years", type=float, default=None, help="env horizon override")
     ap.add_argument("--workers", type=int, default=1, help="processes (≤ 2 on a shared box)")
     ap.add_argument(
@@ -243,6 +251,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed_start": args.seed_start,
             "scenarios": args.scenarios,
             "config": args.config,
+            "longterm": args.longterm or "default",
             "horizon_years": args.horizon_years,
             "workers": args.workers,
             "only": args.only,

@@ -137,9 +137,11 @@ class CountingRunner:
 
     def __init__(self) -> None:
         self.calls: list[tuple[str, str]] = []
+        self.laws: list[str | None] = []
 
-    def __call__(self, scenario: str, numerics: str, years: float) -> dict:
+    def __call__(self, scenario: str, numerics: str, years: float, law: str | None) -> dict:
         self.calls.append((scenario, numerics))
+        self.laws.append(law)
         bump = 1.01 if numerics == "surrogate" else 1.0
         return {**_run(10.0 * bump, 2.0 * bump), "iterations": 3, "pass_model": None}
 
@@ -171,6 +173,26 @@ def test_longterm_gate_resumes_without_recomputing(tmp_path):
         run_longterm_gate(["flat"], out, years=2.0, digest="d" * 64, runner=runner)
     with pytest.raises(ValueError, match="other settings"):
         run_longterm_gate(["flat"], out, years=1.0, digest="e" * 64, runner=runner)
+    with pytest.raises(ValueError, match="law env_v1"):
+        run_longterm_gate(
+            ["flat"], out, years=1.0, digest="d" * 64, runner=runner, longterm="env_v1"
+        )
+    assert set(runner.laws) == {None}
+    # a record written before records named their law ran on what is now env_v1
+    old = out.read_text().splitlines()[0]
+    rec = json.loads(old)
+    assert rec["longterm"] == "default"
+    del rec["longterm"]
+    (tmp_path / "old.jsonl").write_text(json.dumps(rec) + "\n")
+    kept = run_longterm_gate(
+        ["flat"],
+        tmp_path / "old.jsonl",
+        years=1.0,
+        digest="d" * 64,
+        runner=runner,
+        longterm="env_v1",
+    )
+    assert len(kept) == 1 and runner.laws[-1:] == [None]  # resumed, nothing rerun
     with pytest.raises(ValueError, match="years"):
         run_longterm_gate(["flat"], tmp_path / "o.jsonl", years=0.0, digest="d", runner=runner)
 

@@ -253,13 +253,17 @@ def check_folder_weights(folder: str | Path, digest: str) -> None:
 # --------------------------------------------------------------------------------------------
 
 
-def run_longterm(scenario: str, numerics: str, years: float) -> dict[str, Any]:
+def run_longterm(
+    scenario: str, numerics: str, years: float, longterm: str | None = None
+) -> dict[str, Any]:
     """A do-nothing long-term run of one scenario and its final figures.
 
     Args:
         scenario: a ``configs/scenarios`` name.
         numerics: ``fast`` or ``surrogate``.
         years: service years of traffic.
+        longterm: a ``configs/longterm`` law in place of the scenario's (None: the scenario's,
+            i.e. the physics default); ``env_v1`` is the law the surrogate's env runs on.
 
     Returns:
         ``numerics``; ``settlement_max_mm`` (model profile, relative to the undisturbed line,
@@ -273,7 +277,7 @@ def run_longterm(scenario: str, numerics: str, years: float) -> dict[str, Any]:
     from track_env.physics.longterm import LongTermSimulation  # noqa: PLC0415
 
     t0 = time.perf_counter()
-    sim = LongTermSimulation(load_config(scenario, numerics=numerics))
+    sim = LongTermSimulation(load_config(scenario, numerics=numerics, longterm=longterm))
     t1 = time.perf_counter()
     state = sim.initial_state()
     for _, after in sim.run(state, years=years):
@@ -295,23 +299,29 @@ def run_longterm(scenario: str, numerics: str, years: float) -> dict[str, Any]:
     }
 
 
-Runner = Callable[[str, str, float], dict[str, Any]]
+Runner = Callable[[str, str, float, str | None], dict[str, Any]]
+
+LAW_BEFORE = "env_v1"
+"""The law of a record written before records named theirs (the physics default then)."""
 
 
-def _scenario_record(scenario: str, years: float, digest: str, runner: Runner) -> dict[str, Any]:
-    physics = runner(scenario, PHYSICS_NUMERICS, years)
-    surrogate = runner(scenario, SURROGATE_NUMERICS, years)
+def _scenario_record(
+    scenario: str, years: float, digest: str, runner: Runner, law: str | None
+) -> dict[str, Any]:
+    physics = runner(scenario, PHYSICS_NUMERICS, years, law)
+    surrogate = runner(scenario, SURROGATE_NUMERICS, years, law)
     return {
         "scenario": scenario,
         "years": float(years),
         "weights_sha256": digest,
+        "longterm": law or "default",
         "physics": physics,
         "surrogate": surrogate,
         **compare_runs(physics, surrogate),
     }
 
 
-def _run_task(task: tuple[str, float, str, Runner]) -> dict[str, Any]:
+def _run_task(task: tuple[str, float, str, Runner, str | None]) -> dict[str, Any]:
     from threadpoolctl import threadpool_limits  # noqa: PLC0415
 
     with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
@@ -348,6 +358,7 @@ def run_longterm_gate(
     workers: int = 1,
     runner: Runner = run_longterm,
     progress: Callable[[dict[str, Any]], Any] | None = None,
+    longterm: str | None = None,
 ) -> list[dict[str, Any]]:
     """Both runs of every scenario, one JSON line each as it finishes; finished ones skipped.
 
@@ -360,12 +371,13 @@ def run_longterm_gate(
             of a scenario are timed in the same process.
         runner: one run (:func:`run_longterm`; tests replace it).
         progress: called with each new record.
+        longterm: the long-term law of both runs (:func:`run_longterm`; None: the default).
 
     Returns:
         The records of the file for these scenarios, in the order given.
 
     Raises:
-        ValueError: ``years`` ≤ 0, ``workers`` < 1, or a file of other years or weights.
+        ValueError: ``years`` ≤ 0, ``workers`` < 1, or a file of other years, weights or law.
     """
     if not (math.isfinite(years) and years > 0.0):
         raise ValueError(f"years = {years!r} is invalid; allowed: > 0")
@@ -376,17 +388,19 @@ def run_longterm_gate(
     path = Path(out_jsonl)
     path.parent.mkdir(parents=True, exist_ok=True)
     records = load_jsonl(path)
+    law = longterm or "default"
     for r in records:
-        if r["years"] != float(years) or r["weights_sha256"] != digest:
+        law_r = r.get("longterm", LAW_BEFORE)
+        if r["years"] != float(years) or r["weights_sha256"] != digest or law_r != law:
             raise ValueError(
                 f"{path} holds runs of other settings ({r['scenario']}: years {r['years']:g}, "
-                f"weights {r['weights_sha256'][:12]}…; this run: years {years:g}, weights "
-                f"{digest[:12]}…): use another output folder"
+                f"weights {r['weights_sha256'][:12]}…, law {law_r}; this run: years "
+                f"{years:g}, weights {digest[:12]}…, law {law}): use another output folder"
             )
     if path.exists():  # rewrite without a cut-off last line before appending
         path.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
     done = {r["scenario"] for r in records}
-    tasks = [(s, float(years), digest, runner) for s in scenarios if s not in done]
+    tasks = [(s, float(years), digest, runner, longterm) for s in scenarios if s not in done]
     with path.open("a", encoding="utf-8") as fh:
 
         def write(rec: dict[str, Any]) -> None:
