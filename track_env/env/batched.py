@@ -33,7 +33,30 @@ from track_env.env.environment_v1 import PassRequest, StepGen, TrackMaintenanceE
 from track_env.env.observation_v1 import parse_action
 from track_env.physics.system import PassResult
 
-__all__ = ["BatchedVecEnvV1", "run_passes"]
+__all__ = ["BatchedVecEnvV1", "copy_infos", "run_passes"]
+
+_IMMUTABLE = (bool, int, float, complex, str, bytes, type(None), np.generic)
+
+
+def copy_infos(value: Any) -> Any:
+    """``copy.deepcopy`` for what env infos hold, without its memo and dispatch (faster).
+
+    Dicts, lists and tuples are rebuilt, arrays copied, immutable scalars (Python and numpy)
+    shared; anything else goes to ``deepcopy``. Equal values and types to ``deepcopy``'s;
+    only objects that appear twice in ``value`` come back as two copies instead of one.
+    """
+    kind = type(value)
+    if kind is dict:
+        return {k: copy_infos(v) for k, v in value.items()}
+    if kind is list:
+        return [copy_infos(v) for v in value]
+    if kind is np.ndarray:
+        return value.copy(order="K")
+    if isinstance(value, _IMMUTABLE):
+        return value
+    if kind is tuple:
+        return tuple(copy_infos(v) for v in value)
+    return deepcopy(value)
 
 
 def run_passes(requests: Sequence[PassRequest]) -> list[PassResult]:
@@ -174,7 +197,7 @@ class BatchedVecEnvV1(DummyVecEnv):
             self._obs_from_buf(),
             np.copy(self.buf_rews),
             np.copy(self.buf_dones),
-            deepcopy(self.buf_infos),
+            copy_infos(self.buf_infos),
         )
 
     def reset(self) -> VecEnvObs:

@@ -21,6 +21,7 @@ and pressures compression positive.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -113,7 +114,8 @@ class Grid:
             static_wheel_load=float(m.static_wheel_load),
         )
 
-    @property
+    # the grid is frozen, so what follows is computed once per grid (every pass asks for it)
+    @cached_property
     def key(self) -> tuple:
         """Identity of the grid by value: models with equal keys share one network batch."""
         return (
@@ -126,17 +128,27 @@ class Grid:
             self.static_wheel_load,
         )
 
-    @property
+    @cached_property
     def in_window(self) -> np.ndarray:
-        """Mask of the supports inside the window."""
+        """Mask of the supports inside the window (computed once: do not modify it).
+
+        Left writeable because torch warns when it wraps a read-only array (``as_tensor``).
+        """
         w0, w1 = self.window
         return (self.x >= w0) & (self.x <= w1)
 
-    def position_channels(self) -> np.ndarray:
-        """``(3, n)``: past_start, before_end, in_window."""
+    @cached_property
+    def _positions(self) -> np.ndarray:
+        """:meth:`position_channels`, computed once (read-only)."""
         past = np.clip((self.x - self.front_start) / POSITION, -3.0, 3.0)
         before = np.clip((self.front_end - self.x) / POSITION, -3.0, 3.0)
-        return np.stack([past, before, self.in_window.astype(float)])
+        pos = np.stack([past, before, self.in_window.astype(float)])
+        pos.flags.writeable = False
+        return pos
+
+    def position_channels(self) -> np.ndarray:
+        """``(3, n)``: past_start, before_end, in_window (a new array)."""
+        return self._positions.copy()
 
 
 def _relative(profile: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -163,7 +175,7 @@ def encode_inputs(
     profiles += [np.atleast_2d(np.asarray(a, dtype=float)) for a in (slab, gap, subgrade_force)]
     s, sh, r, b, g, f = profiles
     b_count = s.shape[0]
-    pos = np.broadcast_to(grid.position_channels(), (b_count, 3, grid.x.size))
+    pos = np.broadcast_to(grid._positions, (b_count, 3, grid.x.size))
     physical = np.stack(
         [
             _relative(s, mask) / MM,

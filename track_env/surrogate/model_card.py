@@ -26,7 +26,9 @@ __all__ = [
     "physics_fingerprint",
     "physics_mismatch",
     "input_ranges",
+    "exceeding",
     "out_of_range",
+    "range_values",
     "surrogate_meta",
     "write_model_card",
 ]
@@ -76,7 +78,7 @@ def physics_mismatch(system: TrackSystem, meta: dict[str, Any]) -> list[str]:
     return [k for k in mine if theirs.get(k) != mine[k]]
 
 
-def _range_values(settlement, shims, gap, pressure, in_window) -> dict[str, np.ndarray]:
+def range_values(settlement, shims, gap, pressure, in_window) -> dict[str, np.ndarray]:
     """Per state: the quantities whose training range bounds the surrogate's use."""
     s = np.atleast_2d(settlement)[:, in_window]
     rel = s - s.mean(axis=1, keepdims=True)
@@ -91,7 +93,7 @@ def _range_values(settlement, shims, gap, pressure, in_window) -> dict[str, np.n
 
 def input_ranges(settlement, shims, gap, pressure, in_window) -> dict[str, float]:
     """Largest value of each range quantity over a training set ``(N, n)`` arrays [SI]."""
-    values = _range_values(settlement, shims, gap, pressure, in_window)
+    values = range_values(settlement, shims, gap, pressure, in_window)
     return {k: float(v.max()) for k, v in values.items()}
 
 
@@ -99,8 +101,12 @@ def out_of_range(
     ranges: dict[str, float], settlement, shims, gap, pressure, in_window
 ) -> list[str]:
     """Which range quantities of one state exceed the training range (× ``RANGE_SLACK``)."""
-    values = _range_values(settlement, shims, gap, pressure, in_window)
-    return [k for k, v in values.items() if float(v[0]) > ranges[k] * RANGE_SLACK]
+    return exceeding(ranges, range_values(settlement, shims, gap, pressure, in_window))
+
+
+def exceeding(ranges: dict[str, float], values: dict[str, np.ndarray], row: int = 0) -> list[str]:
+    """Which of :func:`range_values`' quantities of state ``row`` exceed ``ranges`` × slack."""
+    return [k for k, v in values.items() if float(v[row]) > ranges[k] * RANGE_SLACK]
 
 
 def surrogate_meta(

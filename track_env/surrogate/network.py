@@ -133,26 +133,41 @@ class InferenceNet:
             )
             for b in net.blocks
         ]
+        # broadcast views of the weights per batch size: a round's size repeats (at most
+        # one entry per size up to the number of envs), and 38 views a call add up
+        self._expanded: dict[int, tuple] = {}
+
+    def _weights_for(self, count: int) -> tuple:
+        """Every weight matrix broadcast to ``count`` states (views, made once per count)."""
+        ws = self._expanded.get(count)
+        if ws is None:
+
+            def w(t: torch.Tensor) -> torch.Tensor:
+                return t.expand(count, -1, -1)
+
+            blocks = tuple(
+                ([w(t) for t in taps], bias, (w(mix_w), mix_b), d, p)
+                for taps, bias, (mix_w, mix_b), d, p in self.blocks
+            )
+            ws = self._expanded[count] = (w(self.inp[0]), blocks, w(self.out[0]))
+        return ws
 
     def __call__(
         self, x: torch.Tensor, in_window: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Profiles ``(B, 6, n)`` and window-reduced scalars ``(B, 3)`` (as ``PassNet.forward``)."""
-        n, count = x.shape[-1], x.shape[0]
+        n = x.shape[-1]
         gelu, pad = nn.functional.gelu, nn.functional.pad
-
-        def w(t: torch.Tensor) -> torch.Tensor:
-            return t.expand(count, -1, -1)
-
+        inp_w, blocks, out_w = self._weights_for(x.shape[0])
         with torch.inference_mode():
-            h = torch.baddbmm(self.inp[1], w(self.inp[0]), x)
-            for taps, bias, (mix_w, mix_b), d, p in self.blocks:
+            h = torch.baddbmm(self.inp[1], inp_w, x)
+            for taps, bias, (mix_w, mix_b), d, p in blocks:
                 a = pad(gelu(h), (p, p))
-                y = torch.baddbmm(bias, w(taps[0]), a[:, :, :n])
+                y = torch.baddbmm(bias, taps[0], a[:, :, :n])
                 for j in range(1, len(taps)):
-                    y = torch.baddbmm(y, w(taps[j]), a[:, :, j * d : j * d + n])
-                h = torch.baddbmm(h, w(mix_w), gelu(y)).add_(mix_b)
-            y = torch.baddbmm(self.out[1], w(self.out[0]), h)
+                    y = torch.baddbmm(y, taps[j], a[:, :, j * d : j * d + n])
+                h = torch.baddbmm(h, mix_w, gelu(y)).add_(mix_b)
+            y = torch.baddbmm(self.out[1], out_w, h)
             profiles = y[:, :N_PROFILE_TARGETS]
             scalars = []
             for channel, how in SCALAR_REDUCTIONS.items():

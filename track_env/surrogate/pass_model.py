@@ -21,6 +21,7 @@ evaluates the passes of many environments in one call (:meth:`SurrogateBatch.run
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 from track_env.physics.validation import ConfigError
 from track_env.surrogate.features import Grid, decode_batch, encode_inputs, envelopes_at
 from track_env.surrogate.fidelity import index_errors, stress_errors
-from track_env.surrogate.model_card import out_of_range, physics_mismatch
+from track_env.surrogate.model_card import exceeding, physics_mismatch, range_values
 
 __all__ = ["DEFAULT_WEIGHTS", "SurrogateBatch", "SurrogatePassModel", "build", "shared_batch"]
 
@@ -75,45 +76,98 @@ class SurrogateBatch:
     def run_batch(
         self, models: list[SurrogatePassModel], conditions: list[TrackCondition]
     ) -> list[PassResult]:
-        """The passes of ``models[i]`` on ``conditions[i]``, the network run once per grid."""
+        """The passes of ``models[i]`` on ``conditions[i]``, the network run once per grid.
+
+        The static states are solved one by one (exactly); the range checks, the encoding
+        and the network then run on the stacked states of each grid at once.
+        """
         results: list[PassResult | None] = [None] * len(models)
-        pending: dict[tuple, list[tuple[int, Any]]] = {}
-        for i, (model, cond) in enumerate(zip(models, conditions, strict=True)):
-            static = model.system.static_state(cond)
-            if model.fallback_reason(cond, static):
-                results[i] = model.physics_pass(cond)
-            else:
-                pending.setdefault(model.grid.key, []).append((i, static))
-        for items in pending.values():
-            grid = models[items[0][0]].grid
-            statics = [s for _, s in items]
-            conds = [conditions[i] for i, _ in items]
-            decoded = self._predict(grid, conds, statics)
-            for k, (i, static) in enumerate(items):
+        statics = [m.system.static_state(c) for m, c in zip(models, conditions, strict=True)]
+        groups: dict[tuple, list[int]] = {}
+        for i, model in enumerate(models):
+            groups.setdefault(model.grid.key, []).append(i)
+        for members in groups.values():
+            grid = models[members[0]].grid
+            states = _Stacked.of(
+                grid, [conditions[i] for i in members], [statics[i] for i in members]
+            )
+            values = range_values(
+                states.settlement, states.shims, states.gap, states.pressure, grid.in_window
+            )
+            keep = []
+            for k, i in enumerate(members):
+                if models[i].count_fallback(models[i].reasons_of(values, k)):
+                    results[i] = models[i].physics_pass(conditions[i])
+                else:
+                    keep.append(k)
+            if not keep:
+                continue
+            decoded = self._predict(grid, states.take(keep))
+            for j, k in enumerate(keep):
+                i = members[k]
                 results[i] = models[i].assemble(
-                    conditions[i], static, envelopes_at(grid, decoded, k)
+                    conditions[i], statics[i], envelopes_at(grid, decoded, j)
                 )
         return results  # type: ignore[return-value]
 
-    def _predict(self, grid: Grid, conds, statics) -> dict[str, np.ndarray]:
-        rail = np.stack([s.rail_displacement for s in statics])
-        slab = np.stack([s.slab_displacement for s in statics])
-        force = np.stack([s.subgrade_force for s in statics])
+    def _predict(self, grid: Grid, states: _Stacked) -> dict[str, np.ndarray]:
+        """The network's decoded envelopes for stacked states of one grid."""
         x = encode_inputs(
             grid,
-            np.stack([c.settlement for c in conds]),
-            np.stack([c.shims for c in conds]),
-            rail,
-            slab,
-            np.stack([s.gap for s in statics]),
-            force,
+            states.settlement,
+            states.shims,
+            states.rail,
+            states.slab,
+            states.gap,
+            states.force,
         )
         torch = self._torch
         mask = self._masks.get(grid.key)
         if mask is None:
-            mask = self._masks[grid.key] = torch.from_numpy(grid.in_window)
+            mask = self._masks[grid.key] = torch.from_numpy(np.array(grid.in_window))
         prof, scal = self.inference(torch.from_numpy(x), mask)
-        return decode_batch(grid, prof.numpy(), scal.numpy(), rail, slab, force)
+        return decode_batch(
+            grid, prof.numpy(), scal.numpy(), states.rail, states.slab, states.force
+        )
+
+
+@dataclass(frozen=True)
+class _Stacked:
+    """The conditions and static states of B passes on one grid, as ``(B, n)`` arrays.
+
+    Attributes:
+        settlement: condition settlement [m]; shims [m]; rail, slab: static displacements
+            [m]; gap [m]; force: static subgrade spring force [N]; pressure: force / spring
+            area [Pa].
+    """
+
+    settlement: np.ndarray
+    shims: np.ndarray
+    rail: np.ndarray
+    slab: np.ndarray
+    gap: np.ndarray
+    force: np.ndarray
+    pressure: np.ndarray
+
+    @classmethod
+    def of(cls, grid: Grid, conds: list[TrackCondition], statics: list) -> _Stacked:
+        """Stack one grid's conditions and their static states."""
+        force = np.stack([s.subgrade_force for s in statics])
+        return cls(
+            settlement=np.stack([c.settlement for c in conds]),
+            shims=np.stack([c.shims for c in conds]),
+            rail=np.stack([s.rail_displacement for s in statics]),
+            slab=np.stack([s.slab_displacement for s in statics]),
+            gap=np.stack([s.gap for s in statics]),
+            force=force,
+            pressure=force / grid.spring_area,
+        )
+
+    def take(self, rows: list[int]) -> _Stacked:
+        """The states ``rows`` only (all of them: the arrays themselves, no copy)."""
+        if len(rows) == self.rail.shape[0]:
+            return self
+        return _Stacked(**{f.name: getattr(self, f.name)[rows] for f in fields(self)})
 
 
 def shared_batch(weights: str | Path | None = None) -> SurrogateBatch:
@@ -183,19 +237,30 @@ class SurrogatePassModel:
 
     def fallback_reason(self, condition: TrackCondition, static) -> list[str]:
         """Why this state goes to the physics (empty: the surrogate may run it); counted."""
-        lo, hi = self.speed_range
-        speed = self.system.config.speed_kmh
-        reasons = []
-        if not lo - SPEED_TOLERANCE_KMH <= speed <= hi + SPEED_TOLERANCE_KMH:
-            reasons.append("speed_kmh")
-        reasons += out_of_range(
-            self.ranges,
+        values = range_values(
             condition.settlement,
             condition.shims,
             static.gap,
             static.subgrade_force / self.grid.spring_area,
             self.grid.in_window,
         )
+        return self.count_fallback(self.reasons_of(values, 0))
+
+    def reasons_of(self, values: dict[str, np.ndarray], row: int) -> list[str]:
+        """Why state ``row`` of range values (``model_card``'s, stacked) goes to the physics.
+
+        The same checks, in the same order, as :func:`~.model_card.out_of_range` after the
+        speed check; not counted.
+        """
+        lo, hi = self.speed_range
+        speed = self.system.config.speed_kmh
+        reasons = []
+        if not lo - SPEED_TOLERANCE_KMH <= speed <= hi + SPEED_TOLERANCE_KMH:
+            reasons.append("speed_kmh")
+        return reasons + exceeding(self.ranges, values, row)
+
+    def count_fallback(self, reasons: list[str]) -> list[str]:
+        """Count ``reasons`` in :attr:`fallback_reasons`; returns them."""
         for r in reasons:
             self.fallback_reasons[r] = self.fallback_reasons.get(r, 0) + 1
         return reasons
