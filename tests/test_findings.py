@@ -17,6 +17,7 @@ from __future__ import annotations
 import pytest
 
 from track_env.studies.paper_baseline import SEVERE_GAP_MM, SMALL_RATIO, findings, run_scenario
+from track_env.studies.paper_baseline.findings import RESPONSE_KEYS
 
 TEN_M = ("cosine_l10m_a10mm", "cosine_l10m_a20mm")
 SEVERE = (*TEN_M, "cosine_l20m_a20mm")
@@ -69,18 +70,6 @@ def test_severe_unsupported_areas_evolve_most(results, found) -> None:
     )
 
 
-RESPONSES = (
-    "subgrade_stress_max_kPa",
-    "wheel_rail_force_max_kN",
-    "wheel_unloading_rate",
-    "unsupported_length_m",
-    "gap_max_mm",
-    "gap_area_mm_m",
-    "carbody_acceleration_max_ms2",
-    "rail_chord10m_offset_max_mm",
-)
-
-
 @pytest.mark.parametrize("name", SEVERE)
 def test_abnormal_responses_of_a_gap_are_alleviated(results, found, name) -> None:
     ini, fin = results[name].initial, results[name].final
@@ -89,11 +78,11 @@ def test_abnormal_responses_of_a_gap_are_alleviated(results, found, name) -> Non
     assert fin["wheel_unloading_rate"] < 0.75 * ini["wheel_unloading_rate"]
     _, res = found.scenario(name)
     assert res is not None
-    assert set(res.signs) == set(RESPONSES)
+    assert set(res.signs) == set(RESPONSE_KEYS) and len(RESPONSE_KEYS) == 8
     grow = (
         {"carbody_acceleration_max_ms2", "rail_chord10m_offset_max_mm"} if name in TEN_M else set()
     )
-    for key in RESPONSES:
+    for key in RESPONSE_KEYS:
         assert res.signs[key] == ("up" if key in grow else "down"), key
     # departures from the abstract, pinned: on the 10 m waves the trough widens and the rail
     # follows it; on λ 20 m / A 20 mm the 107 kN slab contact at the gap edge fades (→ 63 kN)
