@@ -26,7 +26,7 @@ this is exactly the single-shot formula.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -115,6 +115,12 @@ class SubgradeColumns:
     influence: tuple[np.ndarray, ...] | None  # per slice (n, n) matrices, or None
     ratio: np.ndarray  # uniform-pressure ratio σ_i/p per slice
     component: np.ndarray | None = None  # deviator/vertical per slice; None = vertical stress
+    # the influence matrices stacked (n_slices, n, n): one batched product per stress call
+    _stacked: np.ndarray | None = field(init=False, default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.influence is not None:
+            object.__setattr__(self, "_stacked", np.stack(self.influence))
 
     @classmethod
     def from_params(
@@ -173,7 +179,10 @@ class SubgradeColumns:
         if self.influence is None:
             vertical = p[:, None] * self.ratio
         else:
-            vertical = np.stack([a @ p for a in self.influence], axis=1)
+            # numpy's batched matmul runs the same matrix-vector product on every slice as
+            # ``a @ p`` does, so this equals np.stack([a @ p for a in influence], axis=1) bit
+            # for bit (tests/test_physics_speed.py), in one call; C order as that stack
+            vertical = np.ascontiguousarray((self._stacked @ p).T)
         if self.component is None:
             return vertical
         # deviator: the vertical stress times the strip's (σ₁ − σ₃)/σ_z at the slice depth
@@ -230,17 +239,24 @@ def cycles_for_increment(
     n_eq = np.where(positive, (strain / safe) ** (1.0 / columns.b), 0.0)
     weight = columns.thickness / 100.0
     # slope factor of every slice: dε/dΔN = a(σ/σ_s)^m·b·(N_eq + ΔN)^(b−1)
-    rate_b = rate * columns.b
+    b_exp = columns.b
+    rate_b = rate * b_exp
+    slope_exp = b_exp - 1.0
+    # where the rate is zero the strain stays: the `where` of strain_after as a mask, hoisted
+    frozen = ~positive
+    frozen_strain = strain[frozen]
 
     def largest(cycles: float) -> tuple[float, float]:
         """G(ΔN) and dG/d(log ΔN) of the largest column (0 where G is flat)."""
-        new = rate * (n_eq + cycles) ** columns.b
-        after = np.where(positive, np.maximum(new, strain), strain)
+        shifted = n_eq + cycles
+        new = rate * shifted**b_exp
+        after = np.maximum(new, strain)
+        after[frozen] = frozen_strain
         inc = columns.settlement(after) - base
         k = int(np.argmax(inc))
         # N_eq + ΔN > 0 (ΔN ≥ lo > 0): the power is finite
         grows = positive[k] & (new[k] > strain[k])
-        slope = rate_b[k] * (n_eq[k] + cycles) ** (columns.b - 1.0)
+        slope = rate_b[k] * shifted[k] ** slope_exp
         return float(inc[k]), float(cycles * (slope[grows] @ weight[grows]))
 
     g_lo, d_lo = largest(lo)

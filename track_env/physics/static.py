@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+from scipy.linalg.lapack import dposv, dpotrs
 
 from track_env.physics.contact import hertz_compression
 from track_env.physics.model import Model
@@ -32,6 +33,40 @@ TIE_TOLERANCE = 1e-12
 
 class StaticSolveError(RuntimeError):
     """The active-set iteration did not settle on a contact set."""
+
+
+# The active-set loop solves small dense systems many times per pass, where most of
+# scipy.linalg.solve's / cho_solve's time is input checking: LAPACK is called directly. The
+# inputs are finite (checked once per solve) and the matrices symmetric positive definite
+# by construction, so the checks only matter for the errors below.
+
+
+def _solve_pos(k: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Solve k x = rhs for a symmetric positive definite k (Cholesky, upper triangle).
+
+    The upper triangle is the one ``scipy.linalg.solve(k, rhs, assume_a="pos")`` uses, so
+    the result is the same bit for bit.
+
+    Raises:
+        numpy.linalg.LinAlgError: k is not positive definite (as scipy.linalg.solve).
+    """
+    _, x, info = dposv(k, rhs)
+    if info > 0:
+        raise np.linalg.LinAlgError(
+            f"static contact system ({k.shape[0]} slab modes) is not positive definite: "
+            f"its leading minor of order {info} is not positive (LAPACK dposv)"
+        )
+    if info < 0:
+        raise ValueError(f"illegal value in argument {-info} of LAPACK dposv")
+    return x
+
+
+def _cho_solve(chol: tuple[np.ndarray, bool], rhs: np.ndarray) -> np.ndarray:
+    """Solve A x = rhs from A's ``scipy.linalg.cho_factor`` (as ``scipy.linalg.cho_solve``)."""
+    x, info = dpotrs(chol[0], rhs, lower=chol[1])
+    if info != 0:
+        raise ValueError(f"illegal value in argument {-info} of LAPACK dpotrs")
+    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +147,13 @@ class StaticSolver:
         rhs = self.weight - m.fastener_k * (self.b.T @ shims)
         if loads is not None and len(loads):
             rhs[:n_r] += m.rail_shapes(np.asarray(loads_x)).T @ np.asarray(loads)
-        rail_part = scipy.linalg.cho_solve(self._rail_chol, rhs[:n_r])
+        # LAPACK does not check its inputs (scipy did): NaN or inf would propagate silently
+        if not (np.isfinite(rhs).all() and np.isfinite(settlement).all()):
+            raise ValueError(
+                "static solve: settlement, shims and point loads must be finite "
+                "(got NaN or inf); allowed: finite values in m and N"
+            )
+        rail_part = _cho_solve(self._rail_chol, rhs[:n_r])
         slab_rhs = rhs[n_r:] - self._k_br @ rail_part
         k_s = m.spring_k
         y = self.yb_s
@@ -121,7 +162,7 @@ class StaticSolver:
             ya = y[active]
             k = self._schur + k_s * (ya.T @ ya)
             rhs_a = slab_rhs + k_s * (ya.T @ settlement[active])
-            return scipy.linalg.solve(k, rhs_a, assume_a="pos")
+            return _solve_pos(k, rhs_a)
 
         def energy(q: np.ndarray) -> float:
             r = np.maximum(y @ q - settlement, 0.0)

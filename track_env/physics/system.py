@@ -5,12 +5,15 @@
 >>> system = TrackSystem(load_config("cosine_l20m_a10mm", numerics="fast"))
 >>> result = system.run_pass(speed_kmh=350)          # doctest: +SKIP
 >>> result.indices["wheel_rail_force_max_kN"]        # doctest: +SKIP
+
+What a pass reports (:class:`PassResult`, :class:`DynamicEnvelopes`) and how its envelopes
+and indices are built live in :mod:`track_env.physics.pass_result`; both classes are
+re-exported here, so ``from track_env.physics.system import PassResult`` keeps working.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -22,56 +25,27 @@ from track_env.physics.condition import (
     TrackCondition,
     check_profile,
 )
-from track_env.physics.indices import (
-    GAP_TOLERANCE,
-    chord_offsets,
-    max_abs_in,
-    max_in,
-    unsupported_length,
-)
 from track_env.physics.layout import Layout, settlement_profile
 from track_env.physics.model import Model, build_model
 from track_env.physics.params import ConfigError, ScenarioConfig
+from track_env.physics.pass_result import (
+    DynamicEnvelopes,
+    PassResult,
+    assemble_result,
+    from_records,
+)
 from track_env.physics.static import StaticSolver, StaticState
+
+__all__ = [
+    "IRREGULARITY_DX",
+    "DynamicEnvelopes",
+    "PassResult",
+    "TrackCondition",
+    "TrackSystem",
+]
 
 IRREGULARITY_DX = 0.05
 """Sampling step of the rail irregularity [m]."""
-
-
-@dataclass(frozen=True, eq=False)
-class DynamicEnvelopes:
-    """What a pass adds to the static state: per-support extremes and vehicle extremes (SI).
-
-    Per fastener: ``fastener_force_max`` [N], ``rail_max`` [m]; per subgrade spring:
-    ``spring_force_max``/``spring_force_min`` [N] (compression positive), ``compression_min``
-    [m] (< 0: the slab lifted off the spring), ``slab_max`` [m]; scalars over the pass: the
-    largest and smallest wheel–rail force [N] and the largest |car-body acceleration| [m/s²].
-    """
-
-    fastener_force_max: np.ndarray
-    spring_force_max: np.ndarray
-    spring_force_min: np.ndarray
-    compression_min: np.ndarray
-    rail_max: np.ndarray
-    slab_max: np.ndarray
-    wheel_force_max: float
-    wheel_force_min: float
-    carbody_acceleration_max: float
-
-
-@dataclass(frozen=True, eq=False)
-class PassResult:
-    """Outcome of one vehicle pass (SI arrays; indices carry their units in the key)."""
-
-    speed_kmh: float
-    time_step: float
-    n_steps: int
-    window: tuple[float, float]
-    history: dict[str, np.ndarray]
-    envelopes: dict[str, np.ndarray]
-    indices: dict[str, float]
-    static: StaticState = field(repr=False)
-    final_state: np.ndarray = field(repr=False)
 
 
 class TrackSystem:
@@ -351,28 +325,8 @@ class TrackSystem:
         )
 
     # ------------------------------------------------------------------------------------
-    def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond):
-        hist = rec.history[:n_rec]
-        history = {
-            "time_s": hist[:, kernel.H_TIME],
-            "x_front_m": hist[:, kernel.H_XFRONT],
-            "wheel_rail_force_N": hist[:, kernel.H_FORCE : kernel.H_FORCE + 4],
-            "carbody_acceleration_ms2": hist[:, kernel.H_CARBODY_ACC],
-            "carbody_pitch_acceleration_rads2": hist[:, kernel.H_CARBODY_PITCH_ACC],
-            "rail_displacement_m": hist[:, kernel.H_RAIL : kernel.H_RAIL + 4],
-            "slab_displacement_m": hist[:, kernel.H_SLAB : kernel.H_SLAB + 4],
-        }
-        dynamic = DynamicEnvelopes(
-            fastener_force_max=rec.fastener_max,
-            spring_force_max=rec.spring_max,
-            spring_force_min=rec.spring_min,
-            compression_min=rec.compression_min,
-            rail_max=rec.rail_max,
-            slab_max=rec.slab_max,
-            wheel_force_max=float(np.max(rec.wheel_extremes[0])),
-            wheel_force_min=float(np.min(rec.wheel_extremes[1])),
-            carbody_acceleration_max=float(rec.carbody_acc_max[0]),
-        )
+    def _result(self, speed_kmh, dt, n_steps, rec, n_rec, static, cond) -> PassResult:
+        history, dynamic = from_records(rec, n_rec)
         return self.assemble_result(speed_kmh, dt, n_steps, history, dynamic, static, cond)
 
     def assemble_result(
@@ -387,68 +341,11 @@ class TrackSystem:
     ) -> PassResult:
         """A :class:`PassResult` from a pass's dynamic envelopes and the track's static state.
 
-        The one place the envelopes and indices are defined: the kernel's pass and any other
-        pass model (the learned surrogate) report the same quantities the same way.
+        The kernel's pass and any other pass model (the learned surrogate) report the same
+        quantities the same way: see :func:`track_env.physics.pass_result.assemble_result`.
         """
-        m, lay = self.model, self.layout
-        window = lay.window
-        area = m.spring_area
-        xf, xs = lay.fastener_x, lay.spring_x
-        d = dynamic
-        envelopes = {
-            "fastener_x_m": xf,
-            "spring_x_m": xs,
-            "settlement_m": np.asarray(cond.settlement),
-            "shims_m": np.asarray(cond.shims),
-            "static_rail_m": static.rail_displacement,
-            "static_slab_m": static.slab_displacement,
-            "static_gap_m": static.gap,
-            "fastener_force_max_N": d.fastener_force_max,
-            "subgrade_pressure_max_Pa": d.spring_force_max / area,
-            "subgrade_pressure_min_Pa": d.spring_force_min / area,
-            "subgrade_compression_min_m": d.compression_min,
-            "rail_displacement_max_m": d.rail_max,
-            "slab_displacement_max_m": d.slab_max,
-        }
-        p0 = m.static_wheel_load
-        in_s = (xs >= window[0]) & (xs <= window[1])
-        lost_dyn = d.compression_min < -GAP_TOLERANCE
-        indices = {
-            "static_wheel_load_kN": p0 / 1e3,
-            "wheel_rail_force_max_kN": d.wheel_force_max / 1e3,
-            "wheel_rail_force_min_kN": d.wheel_force_min / 1e3,
-            "wheel_unloading_rate": (p0 - d.wheel_force_min) / p0,
-            "carbody_acceleration_max_ms2": float(d.carbody_acceleration_max),
-            "fastener_force_max_kN": max_in(xf, d.fastener_force_max, window) / 1e3,
-            "subgrade_stress_max_kPa": max_in(xs, d.spring_force_max, window) / area / 1e3,
-            "rail_deflection_max_mm": max_in(xf, d.rail_max - static.rail_displacement, window)
-            * 1e3,
-            "slab_deflection_max_mm": max_in(xs, d.slab_max - static.slab_displacement, window)
-            * 1e3,
-            "unsupported_length_m": unsupported_length(static.gap, lay.spring_spacing),
-            "unsupported_length_dynamic_m": float(
-                np.count_nonzero(lost_dyn & in_s) * lay.spring_spacing
-            ),
-            "gap_max_mm": float(np.max(static.gap)) * 1e3,
-            "rail_chord10m_offset_max_mm": max_abs_in(
-                xf, chord_offsets(xf, static.rail_displacement, 10.0), window
-            )
-            * 1e3,
-            "rail_chord30m_offset_max_mm": max_abs_in(
-                xf, chord_offsets(xf, static.rail_displacement, 30.0), window
-            )
-            * 1e3,
-        }
-        return PassResult(
-            speed_kmh=speed_kmh,
-            time_step=time_step,
-            n_steps=n_steps,
-            window=window,
-            history=history,
-            envelopes=envelopes,
-            indices=indices,
-            static=static,
-            final_state=np.empty(0),
+        return assemble_result(
+            self.model, self.layout, speed_kmh, time_step, n_steps, history, dynamic, static, cond
         )
 
 
