@@ -36,13 +36,8 @@ from agents.seeds import training_seeds
 from agents.surrogate_gate import env_returns_gate
 from track_env.io.results import atomic_write_json, git_commit
 from track_env.studies.paper_baseline.collect import SCENARIOS
-from track_env.surrogate.gates import (
-    check_folder_weights,
-    longterm_summary,
-    run_longterm_gate,
-    surrogate_weights,
-    weights_digest,
-)
+from track_env.surrogate.gates import check_folder_weights, surrogate_weights, weights_digest
+from track_env.surrogate.longterm_gate import longterm_summary, run_longterm_gate
 
 PROG = "surrogate_fidelity.py"
 GATE_GROUPS = ("test", "longterm", "env")

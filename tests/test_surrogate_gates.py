@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from track_env.surrogate import gates
+from track_env.surrogate import gates, longterm_gate
 from track_env.surrogate.gates import (
     GAP_FLOOR_MM,
     LONGTERM_TOLERANCE,
@@ -19,10 +19,9 @@ from track_env.surrogate.gates import (
     compare_returns,
     compare_runs,
     gate_entry,
-    longterm_summary,
     relative_difference,
-    run_longterm_gate,
 )
+from track_env.surrogate.longterm_gate import longterm_summary, run_longterm_gate
 
 # --------------------------------------------------------------------------------------------
 # Criteria
@@ -269,7 +268,7 @@ def test_script_reads_report_and_resumes(repo_root, tmp_path, monkeypatch, capsy
     runner = CountingRunner()
     monkeypatch.setattr(mod, "surrogate_weights", lambda: weights)
     monkeypatch.setattr(
-        mod, "run_longterm_gate", functools.partial(gates.run_longterm_gate, runner=runner)
+        mod, "run_longterm_gate", functools.partial(longterm_gate.run_longterm_gate, runner=runner)
     )
     argv = ["--out", str(tmp_path / "o"), "--only", "test", "longterm"]
     argv += ["--scenarios", "flat", "--years", "1", "--json"]
