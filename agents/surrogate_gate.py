@@ -30,6 +30,7 @@ __all__ = [
     "ENV_IDS",
     "GATE_PLANS",
     "env_returns_gate",
+    "with_tuned_rules",
 ]
 
 DO_NOTHING = Plan("do_nothing", "do_nothing", {})
@@ -55,6 +56,27 @@ GATE_PLANS = (DO_NOTHING, BEST_SCHEDULE, BEST_CONDITION)
 
 ENV_IDS = {"physics": "TrackMaintenanceFast-v1", "surrogate": "TrackMaintenanceSurrogate-v1"}
 """The two envs compared (key → registered id)."""
+
+
+def with_tuned_rules(tuned_file: str | Path | None, plans: Sequence[Plan] = GATE_PLANS) -> tuple:
+    """``plans`` plus the rules of a v1 ``tuned_rules.json`` (``track-env tune-rules``).
+
+    A tuned rule equal to one of ``plans`` (same label) is not added twice; ``None``: ``plans``.
+
+    Raises:
+        ValueError: a file that is not a v1 tuned-rules file; FileNotFoundError: no file.
+    """
+    from agents.tune_v1 import load_tuned_rules_v1  # noqa: PLC0415 (imports the rules)
+
+    plans = tuple(plans)
+    if tuned_file is None:
+        return plans
+    if not Path(tuned_file).is_file():
+        raise FileNotFoundError(f"no tuned-rules file at {tuned_file}")
+    tuned, _ = load_tuned_rules_v1(tuned_file)
+    labels = {p.label for p in plans}
+    extra = [Plan(kind, kind, params) for kind, params in tuned.items()]
+    return plans + tuple(p for p in extra if p.label not in labels)
 
 
 def env_returns_gate(

@@ -151,7 +151,7 @@ def _surrogate_worker(args: tuple[int, int, bool, int]) -> tuple[float, float, d
     nvec = vec.action_space.nvec
     zeros = np.zeros((n_envs, *nvec.shape), dtype=np.int64)
     vec.step(zeros)  # the network's first call outside the timing
-    counts = {"surrogate": 0, "fallback": 0}
+    counts = {"surrogate": 0, "fallback": 0, "verified": 0}
     t0 = time.perf_counter()
     for _ in range(steps):
         action = rng.integers(0, nvec, size=(n_envs, *nvec.shape)) if random_actions else zeros
@@ -186,7 +186,8 @@ def surrogate_speedup(steps: int, n_envs: int, random_actions: bool) -> dict[str
         )
     surrogate = sum(p[0] / p[1] for p in parts)
     fallback = sum(p[2]["fallback"] for p in parts)
-    passes = sum(p[2]["surrogate"] for p in parts) + fallback
+    verified = sum(p[2].get("verified", 0) for p in parts)
+    passes = sum(p[2]["surrogate"] for p in parts) + fallback + verified
     return {
         "physics_fast_steps_per_s_2_workers": physics,
         "surrogate_steps_per_s_2_processes": surrogate,
@@ -194,6 +195,7 @@ def surrogate_speedup(steps: int, n_envs: int, random_actions: bool) -> dict[str
         "envs_per_process": n_envs,
         "steps_per_env": steps,
         "fallback_share": fallback / passes if passes else 0.0,
+        "verified_share": verified / passes if passes else 0.0,
     }
 
 

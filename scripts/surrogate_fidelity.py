@@ -33,10 +33,15 @@ from typing import Any
 from tqdm import tqdm
 
 from agents.seeds import training_seeds
-from agents.surrogate_gate import env_returns_gate
+from agents.surrogate_gate import env_returns_gate, with_tuned_rules
 from track_env.io.results import atomic_write_json, git_commit
 from track_env.studies.paper_baseline.collect import SCENARIOS
-from track_env.surrogate.gates import check_folder_weights, surrogate_weights, weights_digest
+from track_env.surrogate.gates import (
+    check_folder_weights,
+    surrogate_settings,
+    surrogate_weights,
+    weights_digest,
+)
 from track_env.surrogate.longterm_gate import longterm_summary, run_longterm_gate
 
 PROG = "surrogate_fidelity.py"
@@ -96,6 +101,7 @@ def _env(args, out: Path) -> dict[str, Any]:
             out,
             config=args.config,
             horizon_years=args.horizon_years,
+            plans=with_tuned_rules(args.tuned),
             workers=args.workers,
             progress=progress,
         )
@@ -196,6 +202,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--horizon-years", type=float, default=None, help="env horizon override")
     ap.add_argument("--workers", type=int, default=1, help="processes (≤ 2 on a shared box)")
     ap.add_argument(
+        "--tuned",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also gate the rules of a v1 tuned_rules.json (track-env tune-rules)",
+    )
+    ap.add_argument(
         "--only", nargs="+", choices=GATE_GROUPS, default=list(GATE_GROUPS), help="gate groups"
     )
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -211,6 +224,8 @@ def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
         ap.error(f"--years = {args.years}; allowed: > 0")
     if args.horizon_years is not None and not args.horizon_years > 0:
         ap.error(f"--horizon-years = {args.horizon_years}; allowed: > 0")
+    if args.tuned is not None and not args.tuned.is_file():
+        ap.error(f"--tuned {args.tuned}: no such file (a v1 tuned_rules.json)")
     bad = [s for s in args.scenarios if s not in SCENARIOS]
     if bad:
         ap.error(f"--scenarios {bad[0]!r}; allowed: {', '.join(SCENARIOS)}")
@@ -227,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
     digest = weights_digest(weights)
     out = args.out
     try:
-        check_folder_weights(out, digest)
+        check_folder_weights(out, digest, surrogate_settings())
     except ValueError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -240,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     summary: dict[str, Any] = {
         "weights": {"path": str(weights), "sha256": digest},
+        "surrogate_settings": surrogate_settings(),
         "settings": {
             "years": args.years,
             "seeds": args.seeds,
@@ -249,6 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             "longterm": args.longterm or "default",
             "horizon_years": args.horizon_years,
             "workers": args.workers,
+            "tuned": None if args.tuned is None else str(args.tuned),
             "only": args.only,
             "full_gate": full,
         },

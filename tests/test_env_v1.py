@@ -449,10 +449,10 @@ def test_traffic_options_pin_without_shifting_other_draws():
 def test_surrogate_id_counts_its_passes_in_info() -> None:
     env = gym.make("TrackMaintenanceSurrogate-v1", config=short_config()).unwrapped
     _, info = env.reset(seed=0)
-    assert info["pass_model"]["surrogate"] + info["pass_model"]["fallback"] == 1
+    passes = ("surrogate", "fallback", "verified")
+    assert sum(info["pass_model"][k] for k in passes) == 1
     _, _, _, _, info = env.step(env.action_space.sample() * 0)
-    counts = info["pass_model"]
-    assert counts["surrogate"] + counts["fallback"] == 1 + len(info["iterations"])
+    assert sum(info["pass_model"][k] for k in passes) == 1 + len(info["iterations"])
 
 
 def test_the_env_runs_on_its_frozen_long_term_law():

@@ -71,7 +71,7 @@ def test_committed_weights_still_match_the_current_physics(card, fresh) -> None:
             index_err[k].append(
                 index_errors(np.array(result.indices[k]), np.array(s.indices[k]), k)
             )
-    assert model.counts["surrogate"] + model.counts["fallback"] == len(samples)
+    assert sum(model.counts[k] for k in ("surrogate", "fallback", "verified")) == len(samples)
     assert np.median(stress_err) <= test["stress_rel_l2"]["p95"]
     for k, errs in index_err.items():
         assert np.median(errs) <= test["indices"][k]["p95"], k
@@ -86,7 +86,7 @@ def test_a_state_outside_the_training_range_runs_the_physics(card) -> None:
     trough = np.where(np.abs(x - 0.5 * (w0 + w1)) < 3.0, deep, 0.0)
     cond = system.with_condition(settlement=trough)
     result = model.run_pass(condition=cond)
-    assert model.counts == {"surrogate": 0, "fallback": 1, "audited": 0}
+    assert model.counts == {"surrogate": 0, "fallback": 1, "verified": 0, "audited": 0}
     assert "gap_mm" in model.stats()["fallback_reasons"]
     physics = system.run_pass(condition=cond)
     assert result.indices == physics.indices
@@ -181,3 +181,32 @@ def test_a_soil_layer_subgrade_refuses_the_weights_and_the_winkler_default_keeps
         # a layer mass under the Winkler contact does nothing: same physics, same weights
         expect = ["track"] if change.get("contact_model") == "soil_layer" else []
         assert physics_mismatch(TrackSystem(other), meta) == expect
+
+
+def _with_guard(name: str, guard: float | None) -> TrackSystem:
+    cfg = load_config(name, numerics="surrogate")
+    numerics = dataclasses.replace(cfg.numerics, verify_unloading_above=guard)
+    return TrackSystem(dataclasses.replace(cfg, numerics=numerics))
+
+
+def test_a_pass_predicted_near_the_safety_limit_is_run_by_the_physics() -> None:
+    """A guard at 0 verifies every pass: the result is the kernel's, bit for bit."""
+    system = _with_guard("cosine_l20m_a20mm", 0.0)
+    model = SurrogatePassModel(system)
+    got, physics = model.run_pass(), system.run_pass()
+    assert got.indices == physics.indices
+    np.testing.assert_array_equal(
+        got.envelopes["subgrade_pressure_max_Pa"], physics.envelopes["subgrade_pressure_max_Pa"]
+    )
+    assert model.counts == {"surrogate": 0, "fallback": 0, "verified": 1, "audited": 0}
+    for guard in (None, 1.0):  # off, or above any prediction: the network's pass
+        model = SurrogatePassModel(_with_guard("cosine_l20m_a20mm", guard))
+        model.run_pass()
+        assert model.counts["surrogate"] == 1 and model.counts["verified"] == 0
+
+
+def test_the_shipped_surrogate_verifies_passes_from_half_the_safety_limit() -> None:
+    numerics = load_config("flat", numerics="surrogate").numerics
+    assert numerics.verify_unloading_above == 0.5
+    with pytest.raises(ConfigError, match="verify_unloading_above"):
+        dataclasses.replace(numerics, verify_unloading_above=1.5)

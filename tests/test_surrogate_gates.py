@@ -20,6 +20,7 @@ from track_env.surrogate.gates import (
     compare_runs,
     gate_entry,
     relative_difference,
+    surrogate_settings,
 )
 from track_env.surrogate.longterm_gate import longterm_summary, run_longterm_gate
 
@@ -203,6 +204,19 @@ def test_folder_is_tied_to_one_weights_file(tmp_path):
         check_folder_weights(tmp_path / "gate", "b" * 64)
 
 
+def test_folder_is_tied_to_the_surrogate_settings_and_old_folders_had_no_guard(tmp_path):
+    import json  # noqa: PLC0415
+
+    old = tmp_path / "old"  # a folder written before the settings were recorded
+    old.mkdir()
+    (old / "weights.json").write_text(json.dumps({"weights_sha256": "a" * 64}))
+    check_folder_weights(old, "a" * 64, {"verify_unloading_above": None})
+    with pytest.raises(ValueError, match="other surrogate settings"):
+        check_folder_weights(old, "a" * 64, {"verify_unloading_above": 0.5})
+    check_folder_weights(tmp_path / "new", "a" * 64, surrogate_settings())
+    assert surrogate_settings() == {"verify_unloading_above": 0.5}
+
+
 def test_env_gate_resumes_and_compares_paired_returns(tmp_path, monkeypatch):
     import agents.headroom as headroom
     from agents.surrogate_gate import BEST_CONDITION, BEST_SCHEDULE, GATE_PLANS, env_returns_gate
@@ -312,10 +326,27 @@ def test_longterm_gate_smoke(tmp_path):
         assert run["gap_max_mm"] == pytest.approx(0.0, abs=1e-9)  # flat: no gap
     assert phys["pass_model"] is None
     counts = sur["pass_model"]
-    assert counts["surrogate"] + counts["fallback"] == sur["iterations"]  # one pass each
+    assert counts["surrogate"] + counts["fallback"] + counts["verified"] == sur["iterations"]
     diff = sur["settlement_max_mm"] - phys["settlement_max_mm"]
     least = gates.SETTLEMENT_FLOOR_MM / LONGTERM_TOLERANCE
     assert rec["settlement"]["rel_diff"] == pytest.approx(
         diff / max(abs(phys["settlement_max_mm"]), least)
     )
     assert rec["met"] == (rec["settlement"]["met"] and rec["gap"]["met"])
+
+
+def test_tuned_rules_join_the_env_gate_once(tmp_path):
+    import json  # noqa: PLC0415
+
+    from agents.surrogate_gate import BEST_SCHEDULE, GATE_PLANS, with_tuned_rules  # noqa: PLC0415
+
+    tuned = {"condition": {"trigger_ride_index": 0.5}, "schedule": dict(BEST_SCHEDULE.params)}
+    path = tmp_path / "tuned_rules.json"
+    rules = {kind: {"params": params} for kind, params in tuned.items()}
+    path.write_text(json.dumps({"format": "tuned_rules_v1", "rules": rules}))
+    plans = with_tuned_rules(path)
+    assert plans[: len(GATE_PLANS)] == GATE_PLANS
+    assert [p.label for p in plans[len(GATE_PLANS) :]] == ["condition[trigger_ride_index=0.5]"]
+    assert with_tuned_rules(None) == GATE_PLANS
+    with pytest.raises(FileNotFoundError):
+        with_tuned_rules(tmp_path / "missing.json")

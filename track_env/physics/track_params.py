@@ -363,6 +363,15 @@ class NumericsParams(Validated):
         hi=1_000_000,
         default=0,
     )
+    verify_unloading_above: float | None = param(
+        "",
+        "a plug-in pass model whose predicted wheel-unloading rate is at least this runs the "
+        "physics instead, so the physics decides every pass near the safety limit (null: never) "
+        "[A]",
+        lo=0,
+        hi=1,
+        default=None,
+    )
 
     def _check(self) -> None:
         if not isinstance(self.pass_model, str) or not self.pass_model.strip():

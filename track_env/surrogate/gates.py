@@ -45,6 +45,7 @@ __all__ = [
     "RETURN_TOLERANCE",
     "SETTLEMENT_FLOOR_MM",
     "check_folder_weights",
+    "surrogate_settings",
     "compare_quantity",
     "compare_returns",
     "compare_runs",
@@ -221,20 +222,50 @@ def weights_digest(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def check_folder_weights(folder: str | Path, digest: str) -> None:
-    """Tie a result folder to one weights file: record its digest, or check the one recorded.
+def surrogate_settings() -> dict[str, Any]:
+    """The ``surrogate`` preset's settings that change its passes besides the weights."""
+    from track_env.io.config_loader import load_config  # noqa: PLC0415
+
+    numerics = load_config("flat", numerics=SURROGATE_NUMERICS).numerics
+    return {key: getattr(numerics, key) for key in SETTINGS_BEFORE}
+
+
+SETTINGS_BEFORE: dict[str, Any] = {"verify_unloading_above": None}
+"""Surrogate settings a folder records → the value of a folder written before they existed."""
+
+
+def check_folder_weights(
+    folder: str | Path, digest: str, settings: dict[str, Any] | None = None
+) -> None:
+    """Tie a result folder to one weights file and the preset's pass settings.
+
+    A new folder records them; a folder that has them is checked against them.
+
+    Args:
+        folder: the gate's output folder.
+        digest: the weights' SHA-256.
+        settings: :func:`surrogate_settings` (default: :data:`SETTINGS_BEFORE`).
 
     Raises:
-        ValueError: the folder holds results of other weights (naming both digests).
+        ValueError: the folder holds results of other weights or settings (naming both).
     """
+    settings = dict(SETTINGS_BEFORE if settings is None else settings)
     path = Path(folder) / "weights.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.exists():
-        old = json.loads(path.read_text(encoding="utf-8"))["weights_sha256"]
+        saved = json.loads(path.read_text(encoding="utf-8"))
+        old = saved["weights_sha256"]
         if old != digest:
             raise ValueError(
                 f"{folder} holds results of other surrogate weights (sha256 {old[:12]}…, these "
                 f"are {digest[:12]}…): use another output folder or delete it"
             )
+        old_settings = {**SETTINGS_BEFORE, **saved.get("settings", {})}
+        if old_settings != settings:
+            raise ValueError(
+                f"{folder} holds results of other surrogate settings ({old_settings}, these "
+                f"are {settings}): use another output folder or delete it"
+            )
         return
-    path.write_text(json.dumps({"weights_sha256": digest}) + "\n", encoding="utf-8")
+    payload = {"weights_sha256": digest, "settings": settings}
+    path.write_text(json.dumps(payload) + "\n", encoding="utf-8")

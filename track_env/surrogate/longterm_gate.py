@@ -232,5 +232,6 @@ def longterm_summary(records: Sequence[Mapping[str, Any]], scenarios: Sequence[s
         "complete": complete,
         "gates": gates,
         "fallbacks": int(sum(c.get("fallback", 0) for c in counts)),
+        "verified": int(sum(c.get("verified", 0) for c in counts)),
         "surrogate_passes": int(sum(c.get("surrogate", 0) for c in counts)),
     }

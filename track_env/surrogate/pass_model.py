@@ -11,7 +11,12 @@ through the entry point ``track_env.pass_models: surrogate = build``. Each pass:
 3. otherwise the network predicts the dynamic envelopes and vehicle extremes, assembled into a
    :class:`~track_env.physics.system.PassResult` by the same code as the kernel's pass
    (:meth:`TrackSystem.assemble_result`), so indices and stress measures are defined once;
-4. with ``numerics.audit_every`` = k > 0 every k-th surrogate pass also runs the physics and
+4. a pass whose predicted wheel-unloading rate is at least ``numerics.verify_unloading_above``
+   runs the physics instead, counted as ``verified``: the env's safety criterion is a
+   threshold on that rate, and the network's error grows with it (test split: |error| median
+   0.004 below a rate of 0.2, 0.21 above 0.8, where it under-predicts), so near the limit the
+   physics decides, not the network;
+5. with ``numerics.audit_every`` = k > 0 every k-th surrogate pass also runs the physics and
    records the errors (:attr:`SurrogatePassModel.audits`).
 
 Many models (one per environment) share one loaded network (:class:`SurrogateBatch`), which
@@ -103,11 +108,16 @@ class SurrogateBatch:
             if not keep:
                 continue
             decoded = self._predict(grid, states.take(keep))
+            p0 = grid.static_wheel_load
+            unloading = (p0 - decoded["wheel_force_min"]) / p0
             for j, k in enumerate(keep):
                 i = members[k]
-                results[i] = models[i].assemble(
-                    conditions[i], statics[i], envelopes_at(grid, decoded, j)
-                )
+                if models[i].needs_verification(float(unloading[j])):
+                    results[i] = models[i].verified_pass(conditions[i])
+                else:
+                    results[i] = models[i].assemble(
+                        conditions[i], statics[i], envelopes_at(grid, decoded, j)
+                    )
         return results  # type: ignore[return-value]
 
     def _predict(self, grid: Grid, states: _Stacked) -> dict[str, np.ndarray]:
@@ -215,7 +225,9 @@ class SurrogatePassModel:
         self.ranges = dict(meta["input_ranges"])
         self.speed_range = tuple(meta["speed_kmh"])
         self.audit_every = int(system.config.numerics.audit_every)
-        self.counts = {"surrogate": 0, "fallback": 0, "audited": 0}
+        verify = system.config.numerics.verify_unloading_above
+        self.verify_unloading_above = None if verify is None else float(verify)
+        self.counts = {"surrogate": 0, "fallback": 0, "verified": 0, "audited": 0}
         self.fallback_reasons: dict[str, int] = {}
         self.audits: list[dict[str, Any]] = []
 
@@ -270,6 +282,16 @@ class SurrogatePassModel:
         self.counts["fallback"] += 1
         return self.system.run_pass(condition=condition)
 
+    def needs_verification(self, predicted_unloading: float) -> bool:
+        """Whether a predicted unloading rate is near the limit (``verify_unloading_above``)."""
+        guard = self.verify_unloading_above
+        return guard is not None and predicted_unloading >= guard
+
+    def verified_pass(self, condition: TrackCondition) -> PassResult:
+        """The kernel's pass in place of a prediction near the safety limit (counted)."""
+        self.counts["verified"] += 1
+        return self.system.run_pass(condition=condition)
+
     def assemble(self, condition: TrackCondition, static, dynamic) -> PassResult:
         """The surrogate's pass result; every ``audit_every``-th one is checked by the physics."""
         cfg = self.system.config
@@ -303,7 +325,7 @@ class SurrogatePassModel:
         self.audits.append(entry)
 
     def stats(self) -> dict[str, Any]:
-        """Counts of surrogate, fallback and audited passes, fallback reasons, last audit."""
+        """Counts of surrogate, fallback, verified and audited passes; reasons; last audit."""
         return {
             **self.counts,
             "fallback_reasons": dict(self.fallback_reasons),
