@@ -16,7 +16,7 @@ import sys
 
 from track_env.physics import ConfigError
 from track_env.surrogate.dataset import DataSpec, generate
-from track_env.surrogate.sampling import SamplingParams
+from track_env.surrogate.sampling import OPERATIONS, SamplingParams
 
 PROG = "surrogate_data.py"
 
@@ -31,8 +31,32 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--chain-length", type=int, default=8, help="samples per episode")
     parser.add_argument("--shard-episodes", type=int, default=25, help="episodes per shard")
     parser.add_argument("--env-config", default="v1", help="configs/env name of the v1 env")
+    parser.add_argument(
+        "--op-weights",
+        default="",
+        metavar="OP=W,...",
+        help="operation weights replacing the defaults, e.g. iterate=0.88,event=0.02,"
+        "random_work=0.04,rule_work=0.06,advance=0 (whole do-nothing trajectories with the "
+        "stress feedback; operations: " + ", ".join(OPERATIONS[1:]) + ")",
+    )
     parser.add_argument("--no-progress", action="store_true")
     return parser
+
+
+def op_weights(text: str) -> dict[str, float]:
+    """``weight_<op>`` keyword arguments of ``--op-weights`` (``ValueError`` naming the item)."""
+    out: dict[str, float] = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        name, _, value = item.partition("=")
+        if name not in OPERATIONS[1:]:
+            raise ValueError(
+                f"--op-weights {item!r}: unknown operation; allowed: {', '.join(OPERATIONS[1:])}"
+            )
+        try:
+            out[f"weight_{name}"] = float(value)
+        except ValueError:
+            raise ValueError(f"--op-weights {item!r}: the weight must be a number") from None
+    return out
 
 
 def _progress_bar(enabled: bool):
@@ -60,6 +84,7 @@ def main(argv: list[str] | None = None) -> int:
             env_config=args.env_config,
             full_share=args.full_share,
             chain_length=args.chain_length,
+            **op_weights(args.op_weights),
         )
         spec = DataSpec(
             samples=args.samples,

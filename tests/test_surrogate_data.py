@@ -212,3 +212,33 @@ def test_config_error_survives_pickling_across_a_process_pool() -> None:
         err.allowed,
         err.file,
     )
+
+
+def test_iterate_follows_the_long_term_loop_with_its_stress_feedback() -> None:
+    """An ``iterate`` chain: one settlement iteration per sample, each pass on the new state."""
+    only = {f"weight_{op}": 0.0 for op in OPERATIONS[1:]}
+    params = SamplingParams(full_share=0.0, chain_length=4, **{**only, "weight_iterate": 1.0})
+    sampler = EpisodeSampler(params)
+    chain = sampler.episode(5, 0)
+    assert [s.op for s in chain] == [0] + [OPERATIONS.index("iterate")] * 3
+    years = [s.years for s in chain]
+    assert all(b > a for a, b in zip(years, years[1:], strict=False))
+    # what traffic settled (total minus the events' part): the loop's own iteration takes the
+    # ΔN whose largest increment is at most the threshold (env config)
+    plastic = np.array([s.spring[0] - s.spring[2] for s in chain])
+    step = np.diff(plastic, axis=0).max(axis=1)
+    threshold = sampler.env("fast").env_config.settlement_threshold_mm * 1e-3
+    assert np.all(step <= threshold * 1.001) and np.all(step >= threshold * 0.25), step
+    for a, b in zip(chain, EpisodeSampler(params).episode(5, 0), strict=True):
+        np.testing.assert_array_equal(a.spring, b.spring)  # deterministic in (seed, episode)
+
+
+def test_iterate_stays_out_of_the_fingerprint_at_its_old_value() -> None:
+    from track_env.surrogate.dataset import fingerprint  # noqa: PLC0415
+
+    old = fingerprint(DataSpec(samples=4, sampling=FAST), EpisodeSampler(FAST))
+    assert "weight_iterate" not in old["sampling"]  # folders made before it still resume
+    new = SamplingParams(full_share=0.0, chain_length=4, weight_iterate=0.5)
+    assert fingerprint(DataSpec(samples=4, sampling=new), EpisodeSampler(new))["sampling"][
+        "weight_iterate"
+    ] == pytest.approx(0.5)

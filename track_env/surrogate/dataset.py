@@ -121,10 +121,20 @@ def fingerprint(spec: DataSpec, sampler: EpisodeSampler) -> dict[str, Any]:
         "format_version": FORMAT_VERSION,
         "seed": spec.seed,
         "shard_episodes": spec.shard_episodes,
-        "sampling": dataclasses.asdict(spec.sampling),
+        "sampling": _sampling_settings(spec.sampling),
         "env_config": config_fingerprint(envs["fast"].env_config),
         "physics": {p: config_fingerprint(e.base_config) for p, e in envs.items()},
     }
+
+
+SAMPLING_BEFORE: dict[str, Any] = {"weight_iterate": 0.0}
+"""Sampling parameters added since folders were first made → the value they ran with; a
+parameter at that value is left out of the fingerprint, so those folders still resume."""
+
+
+def _sampling_settings(sampling: SamplingParams) -> dict[str, Any]:
+    settings = dataclasses.asdict(sampling)
+    return {k: v for k, v in settings.items() if SAMPLING_BEFORE.get(k, object()) != v}
 
 
 def _grids(sampler: EpisodeSampler) -> dict[str, Any]:

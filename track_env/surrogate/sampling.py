@@ -23,7 +23,12 @@ each followed by a pass on the new state:
 * ``random_work``: a possession with a random choice per segment (nothing, re-shim, grout,
   grout lift, grout lift + re-shim; nothing with probability ½);
 * ``rule_work``: a rule-like possession: grout lift + re-shim where the gap exceeds a drawn
-  threshold, re-shim where the rail deviates from design by more than a drawn threshold.
+  threshold, re-shim where the rail deviates from design by more than a drawn threshold;
+* ``iterate``: one settlement iteration of the long-term loop driven by the last pass (the
+  self-adaptive ΔN, the episode's events grown to the new time) — the env's own do-nothing
+  trajectory, stress feedback included, where ``advance`` freezes the stress over a jump.
+  Chains of it reach the late, deeply gapped states of long do-nothing runs, whose gap shapes
+  the frozen jumps do not make (weight 0 by default: folders made before it are unchanged).
 
 Speed is drawn uniformly in [``speed_kmh_min``, ``speed_kmh_max``] per pass (350 km/h, the
 env's, by default). Sign conventions: displacement and settlement downward positive, a shim
@@ -68,7 +73,7 @@ __all__ = [
 ]
 
 PRESETS = ("fast", "full")
-OPERATIONS = ("reset", "advance", "event", "random_work", "rule_work")
+OPERATIONS = ("reset", "advance", "event", "random_work", "rule_work", "iterate")
 """Operation that led to a sample's state (``op`` code = index; step 0 is always ``reset``)."""
 
 INPUT_SPRING = (
@@ -143,6 +148,7 @@ class SamplingParams(Validated):
     weight_event: float = param("", "weight of event; ≥ 0", default=0.15, lo=0)
     weight_random_work: float = param("", "weight of random_work; ≥ 0", default=0.2, lo=0)
     weight_rule_work: float = param("", "weight of rule_work; ≥ 0", default=0.2, lo=0)
+    weight_iterate: float = param("", "weight of iterate; ≥ 0", default=0.0, lo=0)
 
     def _check(self) -> None:
         if not isinstance(self.chain_length, int) or isinstance(self.chain_length, bool):
@@ -160,10 +166,20 @@ class SamplingParams(Validated):
 
     @property
     def op_weights(self) -> np.ndarray:
-        """Probabilities of advance, event, random_work, rule_work (unnormalised)."""
-        return np.array(
-            [self.weight_advance, self.weight_event, self.weight_random_work, self.weight_rule_work]
-        )
+        """Probabilities of advance, event, random_work, rule_work[, iterate] (unnormalised).
+
+        ``iterate`` joins only with a weight > 0, so the draws of a folder made before it
+        existed stay the same.
+        """
+        weights = [
+            self.weight_advance,
+            self.weight_event,
+            self.weight_random_work,
+            self.weight_rule_work,
+        ]
+        if self.weight_iterate > 0:
+            weights.append(self.weight_iterate)
+        return np.array(weights)
 
 
 @dataclass(frozen=True, eq=False)
@@ -276,6 +292,8 @@ class EpisodeSampler:
             return self._advance(env, rng, state, result)
         if op == "event":
             return self._event(env, rng, state)
+        if op == "iterate":
+            return self._iterate(env, state, result)
         choices = (
             self._random_choices(env, rng)
             if op == "random_work"
@@ -290,20 +308,29 @@ class EpisodeSampler:
         years = sim.years(state.passes) + math.exp(rng.uniform(lo, hi))
         years = min(years, env.env_config.horizon_years)
         end = sim.horizon_passes(years)
-        spring_x = sim.system.layout.spring_x
         years0 = sim.years(state.passes)
         for _ in range(ADVANCE_SUBSTEPS):
             if state.passes >= end * (1 - 1e-12):
                 break
             state = sim.advance(state, result, max_passes=end - state.passes).state
-        if len(env.events):
-            # the episode's events grow by what they grew over the jump; troughs added by an
-            # ``event`` operation stay (the env itself would overwrite, having none of those)
-            grown = env.events.settlement(sim.years(state.passes), spring_x)
-            grown = grown - env.events.settlement(years0, spring_x)
-            old = state.external_settlement
-            state = state.replace(external_settlement=grown if old is None else old + grown)
-        return state
+        return self._grow_events(env, state, years0)
+
+    def _iterate(self, env, state: LongTermState, result: PassResult) -> LongTermState:
+        """One settlement iteration on the last pass (self-adaptive ΔN), as the env's loop."""
+        years0 = env.sim.years(state.passes)
+        return self._grow_events(env, env.sim.advance(state, result).state, years0)
+
+    def _grow_events(self, env, state: LongTermState, years0: float) -> LongTermState:
+        """The episode's settlement events grown from ``years0`` to the state's time."""
+        if not len(env.events):
+            return state
+        # the events grow by what they grew since years0; troughs added by an ``event``
+        # operation stay (the env itself would overwrite, having none of those)
+        sim, spring_x = env.sim, env.sim.system.layout.spring_x
+        grown = env.events.settlement(sim.years(state.passes), spring_x)
+        grown = grown - env.events.settlement(years0, spring_x)
+        old = state.external_settlement
+        return state.replace(external_settlement=grown if old is None else old + grown)
 
     def _event(self, env, rng, state: LongTermState) -> LongTermState:
         """A new settlement event now: a cosine trough at a fraction of its final depth."""
