@@ -13,12 +13,14 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 from track_env.env.environment_v1 import TrackMaintenanceEnvV1
 from track_env.physics import TrackSystem
 from track_env.surrogate.dataset import read_manifest
 from track_env.surrogate.features import Grid
 from track_env.surrogate.model_card import input_ranges, surrogate_meta, write_model_card
-from track_env.surrogate.training import TrainParams, load_arrays, train
+from track_env.surrogate.training import TrainParams, concat_arrays, load_arrays, train
 
 PROG = "train_surrogate.py"
 
@@ -26,7 +28,14 @@ PROG = "train_surrogate.py"
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    parser.add_argument("--data", required=True, metavar="DIR")
+    parser.add_argument(
+        "--data",
+        required=True,
+        nargs="+",
+        metavar="DIR",
+        help="data folders (scripts/surrogate_data.py), trained on together; each keeps its "
+        "own episode split and gets its own held-out figures",
+    )
     parser.add_argument("--out", required=True, metavar="FILE.pt")
     parser.add_argument("--epochs", type=int, default=TrainParams.epochs)
     parser.add_argument("--minutes", type=float, default=TrainParams.minutes)
@@ -41,18 +50,37 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=TrainParams.seed)
     parser.add_argument("--threads", type=int, default=TrainParams.threads)
     args = parser.parse_args(argv)
-    try:
-        manifest = read_manifest(args.data)
-    except FileNotFoundError:
-        print(
-            f"{PROG}: error: {args.data} holds no manifest.json (make it with "
-            "scripts/surrogate_data.py)",
-            file=sys.stderr,
-        )
-        return 2
-    env_name = manifest["settings"]["sampling"]["env_config"]
+    manifests = []
+    for folder in args.data:
+        try:
+            manifests.append(read_manifest(folder))
+        except FileNotFoundError:
+            print(
+                f"{PROG}: error: {folder} holds no manifest.json (make it with "
+                "scripts/surrogate_data.py)",
+                file=sys.stderr,
+            )
+            return 2
+    sampling = [m["settings"]["sampling"] for m in manifests]
+    for key in ("env_config", "speed_kmh_min", "speed_kmh_max"):
+        values = {str(sp[key]) for sp in sampling}
+        if len(values) > 1:
+            print(
+                f"{PROG}: error: the data folders differ in {key}: {sorted(values)}",
+                file=sys.stderr,
+            )
+            return 2
+    env_name = sampling[0]["env_config"]
     system = TrackSystem(TrackMaintenanceEnvV1(env_name, numerics="fast").base_config)
-    data = load_arrays(args.data, Grid.of(system))
+    parts = [load_arrays(folder, Grid.of(system)) for folder in args.data]
+    data = concat_arrays(parts)
+    groups = {}
+    if len(parts) > 1:
+        edges = np.cumsum([0] + [len(p.split) for p in parts])
+        for folder, lo, hi in zip(args.data, edges[:-1], edges[1:], strict=True):
+            mask = np.zeros(len(data.split), dtype=bool)
+            mask[lo:hi] = True
+            groups[folder] = mask
     params = TrainParams(
         epochs=args.epochs,
         minutes=args.minutes,
@@ -75,8 +103,8 @@ def main(argv: list[str] | None = None) -> int:
         data.raw["subgrade_force"][fit] / data.grid.spring_area,
         data.grid.in_window,
     )
-    meta = surrogate_meta(system, manifest, args.data, ranges)
-    report = train(data, args.out, params, meta=meta, progress=progress)
+    meta = surrogate_meta(system, manifests, list(args.data), ranges)
+    report = train(data, args.out, params, meta=meta, progress=progress, groups=groups)
     write_model_card(args.out, report, meta)
     print(json.dumps(report["test_fidelity"]["gates"], indent=1))
     return 0

@@ -110,10 +110,17 @@ def exceeding(ranges: dict[str, float], values: dict[str, np.ndarray], row: int 
 
 
 def surrogate_meta(
-    system: TrackSystem, manifest: dict[str, Any], data_folder: str, ranges: dict[str, float]
+    system: TrackSystem,
+    manifests: list[dict[str, Any]],
+    data_folders: list[str],
+    ranges: dict[str, float],
 ) -> dict[str, Any]:
-    """The weights' metadata: physics fingerprint, grid, data, input ranges (plain types)."""
+    """The weights' metadata: physics fingerprint, grid, data folders, input ranges (plain types).
+
+    The speed range is the first folder's (the training script checks they agree).
+    """
     cfg = system.config
+    manifest = manifests[0]
     return {
         "physics": physics_fingerprint(system),
         "support_spacing_m": float(system.layout.spring_spacing),
@@ -124,14 +131,20 @@ def surrogate_meta(
         "vehicle": cfg.vehicle.name,
         "track": cfg.track.name,
         "numerics": cfg.numerics.name,
-        "data": {
-            "folder": str(data_folder),
-            "samples": dict(manifest.get("counts", {})),
-            "seed": manifest["settings"]["seed"],
-            "config_fingerprint": manifest["config_fingerprint"],
-            "commits": list(manifest.get("commits", [])),
-            "env_config": manifest["settings"]["sampling"]["env_config"],
-        },
+        "data": [
+            {
+                "folder": str(folder),
+                "samples": dict(m.get("counts", {})),
+                "seed": m["settings"]["seed"],
+                "config_fingerprint": m["config_fingerprint"],
+                "commits": list(m.get("commits", [])),
+                "env_config": m["settings"]["sampling"]["env_config"],
+                "operation_weights": {
+                    k: v for k, v in m["settings"]["sampling"].items() if k.startswith("weight_")
+                },
+            }
+            for folder, m in zip(data_folders, manifests, strict=True)
+        ],
         "input_ranges": ranges,
         "trained_at_commit": git_commit(),
     }
@@ -159,9 +172,12 @@ def write_model_card(weights: str | Path, report: dict[str, Any], meta: dict[str
         f"- vehicle `{meta['vehicle']}`, track `{meta['track']}`, numerics `{meta['numerics']}` "
         f"(fingerprints {meta['physics']}); support spacing {meta['support_spacing_m']} m; "
         f"speed {meta['speed_kmh'][0]:g}–{meta['speed_kmh'][1]:g} km/h",
-        f"- data: `{meta['data']['folder']}` (env config `{meta['data']['env_config']}`, seed "
-        f"{meta['data']['seed']}, samples {meta['data']['samples']}, made at commits "
-        f"{', '.join(c[:8] for c in meta['data']['commits'] if c)})",
+        *(
+            f"- data: `{d['folder']}` (env config `{d['env_config']}`, seed {d['seed']}, "
+            f"samples {d['samples']}, operation weights {d['operation_weights']}, made at "
+            f"commits {', '.join(c[:8] for c in d['commits'] if c)})"
+            for d in meta["data"]
+        ),
         f"- trained at commit {str(meta.get('trained_at_commit'))[:8]}",
         "",
         "## Architecture and training",
@@ -185,10 +201,18 @@ def write_model_card(weights: str | Path, report: dict[str, Any], meta: dict[str
             + ("met" if g["met"] else "NOT met")
             for k, g in fid["gates"].items()
         ),
-        "",
-        "## Input ranges (training maxima; beyond × 1.05 the physics runs instead)",
-        "",
     ]
+    for name, group in report.get("test_fidelity_by_group", {}).items():
+        lines += [
+            "",
+            f"Test split of `{name}` alone ({group['samples']} passes): driving-stress L2 "
+            f"median {100 * group['stress_rel_l2']['median']:.2f} %, p95 "
+            f"{100 * group['stress_rel_l2']['p95']:.2f} %; unloading rate median "
+            f"{100 * group['indices']['wheel_unloading_rate']['median']:.2f} %, car-body "
+            f"acceleration median "
+            f"{100 * group['indices']['carbody_acceleration_max_ms2']['median']:.2f} %",
+        ]
+    lines += ["", "## Input ranges (training maxima; beyond × 1.05 the physics runs instead)", ""]
     lines += [f"- {k}: {v:.4g}" for k, v in meta["input_ranges"].items()]
     path = weights.with_suffix(".md")
     path.write_text("\n".join(lines) + "\n")

@@ -26,7 +26,7 @@ from track_env.surrogate.features import WHEEL, Grid, encode_inputs, encode_targ
 from track_env.surrogate.fidelity import fidelity_report
 from track_env.surrogate.network import PassNet, save_weights
 
-__all__ = ["TrainParams", "Arrays", "load_arrays", "split_of", "train"]
+__all__ = ["TrainParams", "Arrays", "concat_arrays", "load_arrays", "split_of", "train"]
 
 TEST, VALIDATION = 0, 1
 PROFILE_WEIGHTS = (1.0, 3.0, 0.5, 0.5, 1.0, 0.5)
@@ -116,6 +116,29 @@ def load_arrays(folder: str | Path, grid: Grid, preset: str = "fast") -> Arrays:
     return Arrays(grid, x, profiles, scalars, raw, split_of(d["episode"]))
 
 
+def concat_arrays(parts: list[Arrays]) -> Arrays:
+    """Several data folders' samples as one set (each keeps its own episode split).
+
+    Raises:
+        ValueError: folders made on different grids.
+    """
+    grid = parts[0].grid
+    for part in parts[1:]:
+        if part.grid.key != grid.key:
+            raise ValueError(f"data on different grids: {grid.key} and {part.grid.key}")
+    if len(parts) == 1:
+        return parts[0]
+    raw = {k: np.concatenate([p.raw[k] for p in parts]) for k in parts[0].raw}
+    return Arrays(
+        grid,
+        np.concatenate([p.x for p in parts]),
+        np.concatenate([p.profiles for p in parts]),
+        np.concatenate([p.scalars for p in parts]),
+        raw,
+        np.concatenate([p.split for p in parts]),
+    )
+
+
 def _loss(net, xb, pb, sb, mask, weights, p0_scaled: float) -> torch.Tensor:
     """Squared errors of the scaled targets, plus the gates' relative errors.
 
@@ -146,10 +169,13 @@ def train(
     params: TrainParams = TrainParams(),
     meta: dict[str, Any] | None = None,
     progress: Callable[[int, float, float], None] | None = None,
+    groups: dict[str, np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """Fit, keep the best validation epoch, write ``out`` (weights) and ``out``.json (report).
 
     A checkpoint ``out``.ckpt is written after every epoch; a run finds it and goes on.
+    ``groups`` (name → mask of samples, e.g. per data folder) adds the held-out figures of
+    each group's test samples (``test_fidelity_by_group``).
 
     Returns:
         The report: settings, per-epoch losses, held-out fidelity, weights size.
@@ -230,6 +256,11 @@ def train(
         "history": history,
         "best_val_loss": best[0],
         "test_fidelity": fidelity_report(net, data, test),
+        "test_fidelity_by_group": {
+            name: fidelity_report(net, data, test[mask[test]])
+            for name, mask in (groups or {}).items()
+            if mask[test].any()
+        },
         "commit": git_commit(),
         "parameters": int(sum(p.numel() for p in net.parameters())),
     }
