@@ -205,8 +205,8 @@ def test_a_pass_predicted_near_the_safety_limit_is_run_by_the_physics() -> None:
         assert model.counts["surrogate"] == 1 and model.counts["verified"] == 0
 
 
-def test_the_shipped_surrogate_verifies_passes_from_half_the_safety_limit() -> None:
+def test_the_shipped_surrogate_verifies_passes_from_half_the_safety_limit_less_a_margin() -> None:
     numerics = load_config("flat", numerics="surrogate").numerics
-    assert numerics.verify_unloading_above == 0.5
+    assert numerics.verify_unloading_above == 0.4
     with pytest.raises(ConfigError, match="verify_unloading_above"):
         dataclasses.replace(numerics, verify_unloading_above=1.5)

@@ -212,9 +212,9 @@ def test_folder_is_tied_to_the_surrogate_settings_and_old_folders_had_no_guard(t
     (old / "weights.json").write_text(json.dumps({"weights_sha256": "a" * 64}))
     check_folder_weights(old, "a" * 64, {"verify_unloading_above": None})
     with pytest.raises(ValueError, match="other surrogate settings"):
-        check_folder_weights(old, "a" * 64, {"verify_unloading_above": 0.5})
+        check_folder_weights(old, "a" * 64, {"verify_unloading_above": 0.4})
     check_folder_weights(tmp_path / "new", "a" * 64, surrogate_settings())
-    assert surrogate_settings() == {"verify_unloading_above": 0.5}
+    assert surrogate_settings() == {"verify_unloading_above": 0.4}
 
 
 def test_env_gate_resumes_and_compares_paired_returns(tmp_path, monkeypatch):

@@ -13,4 +13,4 @@ record_every: 5                  # steps, history decimation (integer) [A]
 pass_model: surrogate            # entry point track_env.pass_models (track_env/surrogate/pass_model.py); the physics runs states outside the training ranges
 pass_model_file: null           # weights file; null = track_env/surrogate/weights/v1.pt (the committed model)
 audit_every: 0                   # passes; k > 0 also runs the physics every k-th surrogate pass and records the error (SurrogatePassModel.audits)
-verify_unloading_above: 0.5      # a pass predicted at this wheel-unloading rate or more runs the physics instead (the env safety limit is 0.8; the network under-predicts near it: every test/validation/training sample above 0.8 was predicted ≥ 0.536, 0.8 % of samples are predicted ≥ 0.5) [A]
+verify_unloading_above: 0.4      # a pass predicted at this wheel-unloading rate or more runs the physics instead (the env safety limit is 0.8; the network under-predicts near it: of the 65 samples above 0.8 in the test, validation and training splits of weights/v1.pt the lowest prediction is 0.404; 1.2–1.6 % of samples are predicted ≥ 0.4) [A]
