@@ -66,7 +66,8 @@ REFERENCE: dict[type, dict[str, Any]] = {
     TrackParams: TRACK,
     SettlementSpec: SCENARIO["settlement"],
     IrregularitySpec: {"enabled": True},
-    NumericsParams: _shipped("numerics", "full"),
+    # the safety guard is off (null) in full; the surrogate preset's 0.4 gives a value
+    NumericsParams: {**_shipped("numerics", "full"), "verify_unloading_above": 0.4},
     SoilLayer: LONGTERM["settlement"]["layers"][0],
     SettlementModelParams: {**LONGTERM["settlement"], "load_width": 3.4},
     # growth 0 by default (constant traffic); 2 %/yr gives the unit-slip checks a value
@@ -97,6 +98,7 @@ ACCEPTED: dict[tuple[str, str, str], str] = {
     ("LoopParams", "initial_cycles", "milli"): "0 = counted from zero; 100 cycles is as valid",
     ("LoopParams", "horizon_years", "milli"): "a 11-day horizon is a valid short study",
     ("LoopParams", "max_iterations", "milli"): "a safety stop of 5 iterations is valid",
+    ("NumericsParams", "verify_unloading_above", "milli"): "a guard near 0 checks every pass",
 }
 """(class, field, "kilo"/"milli") that is accepted on purpose → why."""
 

@@ -371,6 +371,7 @@ class NumericsParams(Validated):
         lo=0,
         hi=1,
         default=None,
+        plausible=(0.0, 1.0),
     )
 
     def _check(self) -> None:
