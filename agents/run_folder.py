@@ -43,6 +43,7 @@ __all__ = [
     "read_run_json",
     "save_final",
     "settings_differ",
+    "surrogate_identity",
     "versions",
     "write_run_json",
 ]
@@ -122,6 +123,26 @@ ENV_KEYS_BEFORE: dict[str, Any] = {"longterm": "env_v1"}
 ran with (before ``longterm`` existed every env ran on what is now ``configs/longterm/env_v1``)."""
 
 
+SURROGATE_BEFORE = "not recorded (run.json written before the surrogate's identity was)"
+"""What a ``run.json`` without ``surrogate`` ran on, for a surrogate env id: unknown, so it
+matches no current surrogate and such a run is not resumed on other weights unnoticed."""
+
+
+def surrogate_identity(env_id: str) -> dict[str, Any] | None:
+    """The weights digest and pass settings of the surrogate an env id runs on (else None)."""
+    from track_env.registration import ENV_IDS_V1  # noqa: PLC0415
+
+    if ENV_IDS_V1.get(env_id) != "surrogate":
+        return None
+    from track_env.surrogate.gates import (  # noqa: PLC0415
+        surrogate_settings,
+        surrogate_weights,
+        weights_digest,
+    )
+
+    return {"weights_sha256": weights_digest(surrogate_weights()), **surrogate_settings()}
+
+
 def settings_differ(saved: Mapping[str, Any], cfg: Mapping[str, Any], env: Mapping) -> list[str]:
     """Settings that differ between a ``run.json`` and this call.
 
@@ -139,6 +160,9 @@ def settings_differ(saved: Mapping[str, Any], cfg: Mapping[str, Any], env: Mappi
     keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
     if _plain(env) != {**ENV_KEYS_BEFORE, **saved["env_config"]}:
         keys.append("env_config (resolved)")
+    current = surrogate_identity(str(cfg.get("env_id", saved.get("env_id", ""))))
+    if current is not None and saved.get("surrogate", SURROGATE_BEFORE) != _plain(current):
+        keys.append("surrogate (weights or pass settings)")
     return keys
 
 
@@ -226,6 +250,7 @@ def write_run_json(
             "config": dict(s.config),
             "env_id": s.config["env_id"],
             "env_config": dict(s.env_config),
+            "surrogate": surrogate_identity(s.config["env_id"]),
             "seed": s.seed,
             "n_envs": s.n_envs,
             "n_eval_envs": s.n_eval_envs,

@@ -22,7 +22,7 @@ from agents.config import (  # noqa: E402
     validate_agent_config,
 )
 from agents.policy import load_agent  # noqa: E402
-from agents.run_folder import latest_checkpoint  # noqa: E402
+from agents.run_folder import latest_checkpoint, surrogate_identity  # noqa: E402
 from agents.train import _check_same_run, _vec_env, train  # noqa: E402
 from track_env.env.batched import BatchedVecEnvV1  # noqa: E402
 from track_env.env.config_v1 import EnvConfigV1  # noqa: E402
@@ -94,9 +94,27 @@ def test_runs_saved_before_the_env_named_its_law_resume_only_on_that_law(tmp_pat
     assert env.longterm == "env_v1"
     old_env = {k: v for k, v in dataclasses.asdict(env).items() if k != "longterm"}
     saved = {"config": cfg.to_dict(), "env_config": old_env, "seed": 0}
+    saved["surrogate"] = surrogate_identity(V1)  # the same surrogate (tested on its own below)
     _check_same_run(saved, cfg, env, 0, tmp_path)  # no error
     with pytest.raises(ConfigError, match=r"env_config \(resolved\)"):
         _check_same_run(saved, cfg, dataclasses.replace(env, longterm=None), 0, tmp_path)
+
+
+def test_surrogate_runs_resume_only_on_the_surrogate_they_trained_on(tmp_path):
+    """run.json records the surrogate's weights digest and pass settings; a resume on other
+    weights or settings — or of a run.json that predates the record — is refused."""
+    cfg = validate_agent_config({**BASE, "env_id": V1, "env_config": "v1"})
+    env = build_env_config(cfg)
+    mine = surrogate_identity(V1)
+    assert len(mine["weights_sha256"]) == 64 and "verify_unloading_above" in mine
+    saved = {"config": cfg.to_dict(), "env_config": dataclasses.asdict(env), "seed": 0}
+    _check_same_run({**saved, "surrogate": mine}, cfg, env, 0, tmp_path)  # the same: resumes
+    for other in ({**mine, "weights_sha256": "0" * 64}, {**mine, "verify_unloading_above": None}):
+        with pytest.raises(ConfigError, match="surrogate"):
+            _check_same_run({**saved, "surrogate": other}, cfg, env, 0, tmp_path)
+    with pytest.raises(ConfigError, match="surrogate"):
+        _check_same_run(saved, cfg, env, 0, tmp_path)  # no record: not resumed unnoticed
+    assert surrogate_identity("TrackMaintenanceFast-v1") is None  # physics ids: nothing to pin
 
 
 def test_batched_vec_env_builds_bare_envs_of_the_ids_numerics():
