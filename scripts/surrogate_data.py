@@ -16,7 +16,7 @@ import sys
 
 from track_env.physics import ConfigError
 from track_env.surrogate.dataset import DataSpec, generate
-from track_env.surrogate.sampling import OPERATIONS, SamplingParams
+from track_env.surrogate.sampling import WEIGHTED_OPERATIONS, SamplingParams
 
 PROG = "surrogate_data.py"
 
@@ -37,7 +37,14 @@ def _parser() -> argparse.ArgumentParser:
         metavar="OP=W,...",
         help="operation weights replacing the defaults, e.g. iterate=0.88,event=0.02,"
         "random_work=0.04,rule_work=0.06,advance=0 (whole do-nothing trajectories with the "
-        "stress feedback; operations: " + ", ".join(OPERATIONS[1:]) + ")",
+        "stress feedback; operations: " + ", ".join(WEIGHTED_OPERATIONS) + ")",
+    )
+    parser.add_argument(
+        "--surrogate-share",
+        type=float,
+        default=0.0,
+        help="share of episodes that start where the surrogate env got doing nothing for "
+        "0.5–30 years (DAgger-style; needs torch), [0, 1]",
     )
     parser.add_argument("--no-progress", action="store_true")
     return parser
@@ -48,9 +55,10 @@ def op_weights(text: str) -> dict[str, float]:
     out: dict[str, float] = {}
     for item in filter(None, (t.strip() for t in text.split(","))):
         name, _, value = item.partition("=")
-        if name not in OPERATIONS[1:]:
+        if name not in WEIGHTED_OPERATIONS:
             raise ValueError(
-                f"--op-weights {item!r}: unknown operation; allowed: {', '.join(OPERATIONS[1:])}"
+                f"--op-weights {item!r}: unknown operation; allowed: "
+                + ", ".join(WEIGHTED_OPERATIONS)
             )
         try:
             out[f"weight_{name}"] = float(value)
@@ -84,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
             env_config=args.env_config,
             full_share=args.full_share,
             chain_length=args.chain_length,
+            surrogate_share=args.surrogate_share,
             **op_weights(args.op_weights),
         )
         spec = DataSpec(

@@ -15,6 +15,7 @@ from track_env.surrogate.sampling import (
     INPUT_FASTENER,
     INPUT_SPRING,
     OPERATIONS,
+    WEIGHTED_OPERATIONS,
     EpisodeSampler,
     SamplingParams,
     check_inputs,
@@ -136,7 +137,7 @@ def test_manifest_refuses_mixing_configs(data, tmp_path) -> None:
 
 
 def test_operations_change_the_state_they_claim(sampler) -> None:
-    only = {f"weight_{op}": 0.0 for op in OPERATIONS[1:]}
+    only = {f"weight_{op}": 0.0 for op in WEIGHTED_OPERATIONS}
     advance = EpisodeSampler(
         SamplingParams(full_share=0.0, chain_length=2, **{**only, "weight_advance": 1.0})
     )
@@ -216,7 +217,7 @@ def test_config_error_survives_pickling_across_a_process_pool() -> None:
 
 def test_iterate_follows_the_long_term_loop_with_its_stress_feedback() -> None:
     """An ``iterate`` chain: one settlement iteration per sample, each pass on the new state."""
-    only = {f"weight_{op}": 0.0 for op in OPERATIONS[1:]}
+    only = {f"weight_{op}": 0.0 for op in WEIGHTED_OPERATIONS}
     params = SamplingParams(full_share=0.0, chain_length=4, **{**only, "weight_iterate": 1.0})
     sampler = EpisodeSampler(params)
     chain = sampler.episode(5, 0)
@@ -242,3 +243,28 @@ def test_iterate_stays_out_of_the_fingerprint_at_its_old_value() -> None:
     assert fingerprint(DataSpec(samples=4, sampling=new), EpisodeSampler(new))["sampling"][
         "weight_iterate"
     ] == pytest.approx(0.5)
+
+
+def test_surrogate_share_starts_on_states_the_surrogate_env_reached() -> None:
+    """DAgger-style episodes: step 0 is the surrogate env's do-nothing state, physics-labelled."""
+    pytest.importorskip("torch")
+    from track_env.physics.system import TrackCondition  # noqa: PLC0415
+
+    params = SamplingParams(
+        full_share=0.0,
+        chain_length=2,
+        surrogate_share=1.0,
+        surrogate_years_min=2.0,
+        surrogate_years_max=3.0,
+    )
+    sampler = EpisodeSampler(params)
+    first, second = sampler.episode(11, 0)
+    assert first.op == OPERATIONS.index("surrogate_run") and 2.0 <= first.years < 4.0
+    assert second.op != OPERATIONS.index("surrogate_run")
+    system = sampler.env("fast").sim.system
+    physics = system.run_pass(condition=TrackCondition(first.spring[0], first.fastener[0]))
+    assert physics.indices == first.indices  # the label is the physics' pass on the state
+    again = EpisodeSampler(params).episode(11, 0)[0]
+    np.testing.assert_array_equal(again.spring, first.spring)  # deterministic
+    plain = EpisodeSampler(SamplingParams(full_share=0.0, chain_length=2)).episode(11, 0)[0]
+    assert plain.op == 0 and plain.years == 0.0  # without the share: the reset itself

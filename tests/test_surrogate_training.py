@@ -12,7 +12,7 @@ torch = pytest.importorskip("torch")
 
 from track_env.surrogate.dataset import DataSpec, generate  # noqa: E402
 from track_env.surrogate.network import load_weights  # noqa: E402
-from track_env.surrogate.sampling import OPERATIONS, SamplingParams  # noqa: E402
+from track_env.surrogate.sampling import WEIGHTED_OPERATIONS, SamplingParams  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,7 +30,7 @@ def _script():
 def folders(tmp_path_factory) -> list[Path]:
     """Two tiny folders: the default draws and whole do-nothing trajectories (iterate)."""
     root = tmp_path_factory.mktemp("training")
-    only = {f"weight_{op}": 0.0 for op in OPERATIONS[1:]}
+    only = {f"weight_{op}": 0.0 for op in WEIGHTED_OPERATIONS}
     draws = SamplingParams(full_share=0.0, chain_length=4)
     chains = SamplingParams(full_share=0.0, chain_length=4, **{**only, "weight_iterate": 1.0})
     out = []

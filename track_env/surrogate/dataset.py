@@ -127,7 +127,12 @@ def fingerprint(spec: DataSpec, sampler: EpisodeSampler) -> dict[str, Any]:
     }
 
 
-SAMPLING_BEFORE: dict[str, Any] = {"weight_iterate": 0.0}
+SAMPLING_BEFORE: dict[str, Any] = {
+    "weight_iterate": 0.0,
+    "surrogate_share": 0.0,
+    "surrogate_years_min": 0.5,
+    "surrogate_years_max": 30.0,
+}
 """Sampling parameters added since folders were first made → the value they ran with; a
 parameter at that value is left out of the fingerprint, so those folders still resume."""
 

@@ -30,6 +30,12 @@ each followed by a pass on the new state:
   Chains of it reach the late, deeply gapped states of long do-nothing runs, whose gap shapes
   the frozen jumps do not make (weight 0 by default: folders made before it are unchanged).
 
+With probability ``surrogate_share`` (0 by default) an episode instead starts where the
+*surrogate* env takes the same reset after a log-uniform number of do-nothing years in
+[``surrogate_years_min``, ``surrogate_years_max``] (step 0's op is then ``surrogate_run``): the
+physics labels the states the surrogate's own trajectories drift into (DAgger-style data,
+against the compounding error that the on-trajectory audit measures). Needs torch.
+
 Speed is drawn uniformly in [``speed_kmh_min``, ``speed_kmh_max``] per pass (350 km/h, the
 env's, by default). Sign conventions: displacement and settlement downward positive, a shim
 or lift > 0 raises the rail or subgrade surface; SI units (m, N, Pa) unless a key says mm.
@@ -67,14 +73,18 @@ __all__ = [
     "TARGET_FASTENER",
     "OPERATIONS",
     "PRESETS",
+    "WEIGHTED_OPERATIONS",
     "Sample",
     "SamplingParams",
     "EpisodeSampler",
 ]
 
 PRESETS = ("fast", "full")
-OPERATIONS = ("reset", "advance", "event", "random_work", "rule_work", "iterate")
-"""Operation that led to a sample's state (``op`` code = index; step 0 is always ``reset``)."""
+OPERATIONS = ("reset", "advance", "event", "random_work", "rule_work", "iterate", "surrogate_run")
+"""Operation that led to a sample's state (``op`` code = index; step 0 is ``reset`` or
+``surrogate_run``)."""
+WEIGHTED_OPERATIONS = ("advance", "event", "random_work", "rule_work", "iterate")
+"""The operations of a chain, each with its ``weight_<op>`` (``surrogate_run`` only starts one)."""
 
 INPUT_SPRING = (
     "settlement",
@@ -149,6 +159,19 @@ class SamplingParams(Validated):
     weight_random_work: float = param("", "weight of random_work; ≥ 0", default=0.2, lo=0)
     weight_rule_work: float = param("", "weight of rule_work; ≥ 0", default=0.2, lo=0)
     weight_iterate: float = param("", "weight of iterate; ≥ 0", default=0.0, lo=0)
+    surrogate_share: float = param(
+        "",
+        "share of episodes that start on a state the surrogate env reached doing nothing; [0, 1]",
+        default=0.0,
+        lo=0,
+        hi=1,
+    )
+    surrogate_years_min: float = param(
+        "year", "shortest surrogate run; (0, 30]", default=0.5, lo=0, lo_open=True, hi=30
+    )
+    surrogate_years_max: float = param(
+        "year", "longest surrogate run; (0, 30]", default=30.0, lo=0, lo_open=True, hi=30
+    )
 
     def _check(self) -> None:
         if not isinstance(self.chain_length, int) or isinstance(self.chain_length, bool):
@@ -158,6 +181,10 @@ class SamplingParams(Validated):
         if self.wide_wavelength_max < self.wide_wavelength_min:
             raise ConfigError(
                 "wide_wavelength_max", self.wide_wavelength_max, "≥ wide_wavelength_min"
+            )
+        if self.surrogate_years_max < self.surrogate_years_min:
+            raise ConfigError(
+                "surrogate_years_max", self.surrogate_years_max, "≥ surrogate_years_min"
             )
         if self.speed_kmh_max < self.speed_kmh_min:
             raise ConfigError("speed_kmh_max", self.speed_kmh_max, "≥ speed_kmh_min")
@@ -255,11 +282,18 @@ class EpisodeSampler:
                 f"{p.env_config}: draws.irregularity", True, "false (no irregularity input)"
             )
         state, result = env.state, env.last_pass
+        first_op = 0
+        # drawn only when used, so folders made before the option draw as they did
+        if p.surrogate_share > 0 and rng.random() < p.surrogate_share:
+            lo, hi = math.log(p.surrogate_years_min), math.log(p.surrogate_years_max)
+            state = self._surrogate_run(reset_seed, options, math.exp(rng.uniform(lo, hi)))
+            result = env.sim.system.run_pass(condition=env.sim.condition(state))
+            first_op = OPERATIONS.index("surrogate_run")
         speed = self._speed(rng)
         if speed != result.speed_kmh:
             result = env.sim.system.run_pass(speed, condition=env.sim.condition(state))
         base = episode * p.chain_length
-        out = [self._sample(env, state, result, base, preset, 0)]
+        out = [self._sample(env, state, result, base, preset, first_op)]
         weights = p.op_weights / p.op_weights.sum()
         for step in range(1, p.chain_length):
             op = 1 + int(rng.choice(len(weights), p=weights))
@@ -267,6 +301,20 @@ class EpisodeSampler:
             result = env.sim.system.run_pass(self._speed(rng), condition=env.sim.condition(state))
             out.append(self._sample(env, state, result, base + step, preset, op))
         return out
+
+    def _surrogate_run(self, reset_seed: int, options, years: float) -> LongTermState:
+        """The surrogate env's state after ``years`` of do-nothing from the same reset.
+
+        Or where its episode ends first (safety limit, horizon).
+        """
+        env = self.env("surrogate")
+        env.reset(seed=reset_seed, options=options)
+        nothing = np.zeros(env.action_space.shape, dtype=np.int64)
+        done = False
+        while not done and env.sim.years(env.state.passes) < years:
+            _, _, terminated, truncated, _ = env.step(nothing)
+            done = terminated or truncated
+        return env.state
 
     def sample(self, seed: int, index: int) -> Sample:
         """Sample ``index`` alone (regenerates its episode)."""
