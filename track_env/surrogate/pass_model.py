@@ -113,7 +113,7 @@ class SurrogateBatch:
             for j, k in enumerate(keep):
                 i = members[k]
                 if models[i].needs_verification(float(unloading[j])):
-                    results[i] = models[i].verified_pass(conditions[i])
+                    results[i] = models[i].physics_pass(conditions[i], "verified")
                 else:
                     results[i] = models[i].assemble(
                         conditions[i], statics[i], envelopes_at(grid, decoded, j)
@@ -277,20 +277,15 @@ class SurrogatePassModel:
             self.fallback_reasons[r] = self.fallback_reasons.get(r, 0) + 1
         return reasons
 
-    def physics_pass(self, condition: TrackCondition) -> PassResult:
-        """The kernel's pass (a fallback)."""
-        self.counts["fallback"] += 1
+    def physics_pass(self, condition: TrackCondition, why: str = "fallback") -> PassResult:
+        """The kernel's pass, counted under ``why`` (``fallback`` or ``verified``)."""
+        self.counts[why] += 1
         return self.system.run_pass(condition=condition)
 
     def needs_verification(self, predicted_unloading: float) -> bool:
         """Whether a predicted unloading rate is near the limit (``verify_unloading_above``)."""
         guard = self.verify_unloading_above
         return guard is not None and predicted_unloading >= guard
-
-    def verified_pass(self, condition: TrackCondition) -> PassResult:
-        """The kernel's pass in place of a prediction near the safety limit (counted)."""
-        self.counts["verified"] += 1
-        return self.system.run_pass(condition=condition)
 
     def assemble(self, condition: TrackCondition, static, dynamic) -> PassResult:
         """The surrogate's pass result; every ``audit_every``-th one is checked by the physics."""
