@@ -8,9 +8,11 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from track_env.surrogate import gates, longterm_gate
+from track_env.surrogate.fidelity import guard_statistics
 from track_env.surrogate.gates import (
     GAP_FLOOR_MM,
     LONGTERM_TOLERANCE,
@@ -350,3 +352,17 @@ def test_tuned_rules_join_the_env_gate_once(tmp_path):
     assert with_tuned_rules(None) == GATE_PLANS
     with pytest.raises(FileNotFoundError):
         with_tuned_rules(tmp_path / "missing.json")
+
+
+def test_guard_statistics_counts_cost_and_missed_unsafe_by_hand():
+    predicted = np.array([0.1, 0.45, 0.55, 0.9, 0.35])
+    true = np.array([0.1, 0.85, 0.5, 0.95, 0.82])  # unsafe: rows 1, 3, 4 (> 0.8)
+    out = guard_statistics(predicted, true, 0.8, [0.3, 0.4, 0.5])
+    assert out["passes"] == 5 and out["unsafe"] == 3
+    assert out["lowest_prediction_unsafe"] == 0.35
+    assert out["false_safe_predicted"] == 2  # rows 1 and 4 predicted ≤ 0.8
+    assert out["thresholds"]["0.3"] == {"verified_share": 0.8, "missed_unsafe": 0}
+    assert out["thresholds"]["0.4"] == {"verified_share": 0.6, "missed_unsafe": 1}
+    assert out["thresholds"]["0.5"] == {"verified_share": 0.4, "missed_unsafe": 2}
+    none = guard_statistics(predicted, np.zeros(5), 0.8, [0.4])
+    assert none["unsafe"] == 0 and none["lowest_prediction_unsafe"] is None

@@ -61,3 +61,31 @@ def test_a_missing_folder_is_a_clear_error(tmp_path, capsys) -> None:
     args = ["--data", str(tmp_path / "none"), "--out", str(tmp_path / "w.pt")]
     assert _script().main(args) == 2
     assert "holds no manifest.json" in capsys.readouterr().err
+
+
+def _guard_script():
+    spec = importlib.util.spec_from_file_location(
+        "surrogate_guard", ROOT / "scripts" / "surrogate_guard.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_guard_script_judges_thresholds_per_folder_and_split(folders, capsys) -> None:
+    args = ["--data", *map(str, folders), "--thresholds", "0.4,0.6"]
+    assert _guard_script().main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["limit"] == 0.8
+    assert set(out["folders"]) == {str(f) for f in folders}
+    for splits in out["folders"].values():
+        assert sum(s["passes"] for s in splits.values()) == 24
+        for s in splits.values():
+            assert set(s["thresholds"]) == {"0.4", "0.6"}
+            shares = [t["verified_share"] for t in s["thresholds"].values()]
+            assert shares[0] >= shares[1]  # a higher guard verifies no more passes
+
+
+def test_guard_script_rejects_bad_thresholds(folders, capsys) -> None:
+    assert _guard_script().main(["--data", str(folders[0]), "--thresholds", "0.4,x"]) == 2
+    assert "--thresholds" in capsys.readouterr().err

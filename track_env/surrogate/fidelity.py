@@ -25,7 +25,14 @@ from track_env.physics.longterm import driving_pressure_of
 from track_env.surrogate.features import decode_batch
 from track_env.surrogate.network import predict
 
-__all__ = ["GATES", "index_errors", "stress_errors", "fidelity_report", "gates_met"]
+__all__ = [
+    "GATES",
+    "index_errors",
+    "stress_errors",
+    "fidelity_report",
+    "gates_met",
+    "guard_statistics",
+]
 
 GATES = {
     "stress_rel_l2_median": 0.03,
@@ -107,3 +114,42 @@ def gates_met(report: dict[str, Any]) -> dict[str, dict[str, float | bool]]:
         k: {"value": float(v), "limit": GATES[k], "met": bool(v <= GATES[k])}
         for k, v in values.items()
     }
+
+
+def guard_statistics(
+    predicted: np.ndarray, true: np.ndarray, limit: float, thresholds: list[float]
+) -> dict[str, Any]:
+    """How a safety guard on the predicted unloading rate would have judged these passes.
+
+    The guard (``numerics.verify_unloading_above`` = t) hands a pass to the physics when the
+    network predicts a rate ≥ t. Here, per threshold: the share of passes it verifies (its
+    cost) and the unsafe passes (true rate > ``limit``) it lets through (its risk).
+
+    Args:
+        predicted: the network's wheel-unloading rate per pass [-].
+        true: the physics' rate of the same passes [-].
+        limit: the env's safety limit on the rate [-] (``unloading_rate_limit``).
+        thresholds: guard values to judge.
+
+    Returns:
+        ``passes``, ``unsafe`` (true rate above the limit), ``lowest_prediction_unsafe`` (the
+        largest guard that would have verified every unsafe pass; None without one),
+        ``false_safe_predicted`` (unsafe passes the network alone calls safe), and per
+        threshold ``verified_share`` and ``missed_unsafe``.
+    """
+    predicted, true = np.asarray(predicted, float), np.asarray(true, float)
+    unsafe = true > limit
+    out: dict[str, Any] = {
+        "passes": int(true.size),
+        "unsafe": int(unsafe.sum()),
+        "lowest_prediction_unsafe": float(predicted[unsafe].min()) if unsafe.any() else None,
+        "false_safe_predicted": int((unsafe & (predicted <= limit)).sum()),
+        "thresholds": {},
+    }
+    for t in thresholds:
+        verified = predicted >= t
+        out["thresholds"][f"{t:g}"] = {
+            "verified_share": float(verified.mean()) if true.size else 0.0,
+            "missed_unsafe": int((unsafe & ~verified).sum()),
+        }
+    return out
