@@ -53,6 +53,7 @@ def test_training_on_two_folders_reports_each_folders_test_split(folders, tmp_pa
     _, meta = load_weights(out)
     assert [d["folder"] for d in meta["data"]] == [str(f) for f in folders]
     assert meta["data"][1]["operation_weights"]["weight_iterate"] == 1.0
+    assert [d["surrogate_share"] for d in meta["data"]] == [0.0, 0.0]
     card = out.with_suffix(".md").read_text()
     assert all(f"`{f}`" in card for f in folders) and "Test split of" in card
 

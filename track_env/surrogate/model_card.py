@@ -142,6 +142,8 @@ def surrogate_meta(
                 "operation_weights": {
                     k: v for k, v in m["settings"]["sampling"].items() if k.startswith("weight_")
                 },
+                # episodes started on surrogate-env states (DAgger-style; absent: none)
+                "surrogate_share": m["settings"]["sampling"].get("surrogate_share", 0.0),
             }
             for folder, m in zip(data_folders, manifests, strict=True)
         ],
@@ -174,8 +176,13 @@ def write_model_card(weights: str | Path, report: dict[str, Any], meta: dict[str
         f"speed {meta['speed_kmh'][0]:g}–{meta['speed_kmh'][1]:g} km/h",
         *(
             f"- data: `{d['folder']}` (env config `{d['env_config']}`, seed {d['seed']}, "
-            f"samples {d['samples']}, operation weights {d['operation_weights']}, made at "
-            f"commits {', '.join(c[:8] for c in d['commits'] if c)})"
+            f"samples {d['samples']}, operation weights {d['operation_weights']}"
+            + (
+                f", episodes started on surrogate-env states {d['surrogate_share']:g}"
+                if d.get("surrogate_share")
+                else ""
+            )
+            + f", made at commits {', '.join(c[:8] for c in d['commits'] if c)})"
             for d in meta["data"]
         ),
         f"- trained at commit {str(meta.get('trained_at_commit'))[:8]}",
