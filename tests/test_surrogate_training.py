@@ -17,13 +17,16 @@ from track_env.surrogate.sampling import WEIGHTED_OPERATIONS, SamplingParams  # 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location(
-        "train_surrogate", ROOT / "scripts" / "train_surrogate.py"
-    )
+def _load(name: str):
+    """``scripts/<name>.py`` as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def _script():
+    return _load("train_surrogate")
 
 
 @pytest.fixture(scope="module")
@@ -65,12 +68,7 @@ def test_a_missing_folder_is_a_clear_error(tmp_path, capsys) -> None:
 
 
 def _guard_script():
-    spec = importlib.util.spec_from_file_location(
-        "surrogate_guard", ROOT / "scripts" / "surrogate_guard.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return _load("surrogate_guard")
 
 
 def test_guard_script_judges_thresholds_per_folder_and_split(folders, capsys) -> None:
