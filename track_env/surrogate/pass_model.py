@@ -14,7 +14,7 @@ through the entry point ``track_env.pass_models: surrogate = build``. Each pass:
 4. a pass whose predicted wheel-unloading rate is at least ``numerics.verify_unloading_above``
    runs the physics instead, counted as ``verified``: the env's safety criterion is a
    threshold on that rate, and the network's error grows with it (test splits of the committed
-   weights: |error| median 0.005 below a rate of 0.2, 0.11 at 0.4–0.6, 0.16 above 0.8, where
+   weights: |error| median 0.005 below a rate of 0.2, 0.08 at 0.4–0.6, 0.18 above 0.8, where
    it under-predicts), so near the limit the physics decides, not the network;
 5. with ``numerics.audit_every`` = k > 0 every k-th surrogate pass also runs the physics and
    records the errors (:attr:`SurrogatePassModel.audits`).
