@@ -20,9 +20,9 @@ import numpy as np
 
 from track_env.env.environment_v1 import TrackMaintenanceEnvV1
 from track_env.physics import TrackSystem
-from track_env.surrogate.features import Grid, decode_batch
-from track_env.surrogate.fidelity import guard_statistics
-from track_env.surrogate.network import load_weights, predict
+from track_env.surrogate.features import Grid
+from track_env.surrogate.fidelity import decoded_predictions, guard_statistics, unloading_rate
+from track_env.surrogate.network import load_weights
 from track_env.surrogate.pass_model import DEFAULT_WEIGHTS
 from track_env.surrogate.training import load_arrays
 
@@ -49,15 +49,12 @@ def main(argv: list[str] | None = None) -> int:
     limit = float(env.env_config.safety.unloading_rate_limit)
     grid = Grid.of(TrackSystem(env.base_config))
     net, _ = load_weights(args.weights)
-    p0 = grid.static_wheel_load
     out = {"weights": args.weights, "limit": limit, "folders": {}}
     for folder in args.data:
         data = load_arrays(folder, grid)
-        prof, scal = predict(net, grid, data.x)
-        raw = data.raw
-        dec = decode_batch(grid, prof, scal, raw["rail"], raw["slab"], raw["subgrade_force"])
-        predicted = (p0 - dec["wheel_force_min"]) / p0
-        true = raw["wheel_unloading_rate"]
+        dec = decoded_predictions(net, data, np.arange(len(data.split)))
+        predicted = unloading_rate(grid, dec)
+        true = data.raw["wheel_unloading_rate"]
         out["folders"][folder] = {
             name: guard_statistics(predicted[rows], true[rows], limit, thresholds)
             for name, code in SPLITS.items()

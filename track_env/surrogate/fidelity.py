@@ -32,6 +32,8 @@ __all__ = [
     "fidelity_report",
     "gates_met",
     "guard_statistics",
+    "decoded_predictions",
+    "unloading_rate",
 ]
 
 GATES = {
@@ -69,6 +71,27 @@ def _summary(errors: np.ndarray) -> dict[str, float]:
     }
 
 
+def decoded_predictions(net: Any, data: Any, rows: np.ndarray) -> dict[str, np.ndarray]:
+    """The network's decoded envelopes and vehicle extremes (SI) for samples ``rows``.
+
+    Args:
+        net: a :class:`~track_env.surrogate.network.PassNet`.
+        data: :class:`~track_env.surrogate.training.Arrays`.
+        rows: the samples to predict.
+    """
+    raw = data.raw
+    prof, scal = predict(net, data.grid, data.x[rows])
+    return decode_batch(
+        data.grid, prof, scal, raw["rail"][rows], raw["slab"][rows], raw["subgrade_force"][rows]
+    )
+
+
+def unloading_rate(grid: Any, decoded: dict[str, np.ndarray]) -> np.ndarray:
+    """Wheel-unloading rate (P₀ − P_min)/P₀ [-] of decoded predictions on ``grid``."""
+    p0 = grid.static_wheel_load
+    return (p0 - decoded["wheel_force_min"]) / p0
+
+
 def fidelity_report(net: Any, data: Any, rows: np.ndarray) -> dict[str, Any]:
     """Every error of :mod:`fidelity` on samples ``rows`` of an encoded data set.
 
@@ -79,20 +102,16 @@ def fidelity_report(net: Any, data: Any, rows: np.ndarray) -> dict[str, Any]:
     """
     grid, raw = data.grid, data.raw
     rows = np.asarray(rows)
-    prof, scal = predict(net, grid, data.x[rows])
-    dec = decode_batch(
-        grid, prof, scal, raw["rail"][rows], raw["slab"][rows], raw["subgrade_force"][rows]
-    )
+    dec = decoded_predictions(net, data, rows)
     mask = grid.in_window
     p_static = raw["subgrade_force"][rows] / grid.spring_area
     stress = driving_pressure_of(dec["pressure_max"], dec["pressure_min"], p_static, "amplitude")
     out: dict[str, Any] = {"samples": int(len(rows))}
     out["stress_rel_l2"] = _summary(stress_errors(stress, raw["stress"][rows], mask))
-    p0 = grid.static_wheel_load
     pred = {
         "wheel_rail_force_max_kN": dec["wheel_force_max"] / 1e3,
         "wheel_rail_force_min_kN": dec["wheel_force_min"] / 1e3,
-        "wheel_unloading_rate": (p0 - dec["wheel_force_min"]) / p0,
+        "wheel_unloading_rate": unloading_rate(grid, dec),
         "carbody_acceleration_max_ms2": dec["carbody_acceleration_max"],
         "fastener_force_max_kN": dec["fastener_force_max"][:, mask].max(axis=1) / 1e3,
         "subgrade_stress_max_kPa": dec["pressure_max"][:, mask].max(axis=1) / 1e3,

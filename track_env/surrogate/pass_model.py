@@ -36,7 +36,7 @@ from track_env.physics.longterm import driving_pressure
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 from track_env.physics.validation import ConfigError
 from track_env.surrogate.features import Grid, decode_batch, encode_inputs, envelopes_at
-from track_env.surrogate.fidelity import index_errors, stress_errors
+from track_env.surrogate.fidelity import index_errors, stress_errors, unloading_rate
 from track_env.surrogate.model_card import exceeding, physics_mismatch, range_values
 
 __all__ = ["DEFAULT_WEIGHTS", "SurrogateBatch", "SurrogatePassModel", "build", "shared_batch"]
@@ -108,8 +108,7 @@ class SurrogateBatch:
             if not keep:
                 continue
             decoded = self._predict(grid, states.take(keep))
-            p0 = grid.static_wheel_load
-            unloading = (p0 - decoded["wheel_force_min"]) / p0
+            unloading = unloading_rate(grid, decoded)
             for j, k in enumerate(keep):
                 i = members[k]
                 if models[i].needs_verification(float(unloading[j])):
