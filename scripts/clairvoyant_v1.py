@@ -1,0 +1,253 @@
+"""How much could adapting to each episode win over the tuned rule? A per-seed hindsight search.
+
+The v1 headroom study's clairvoyant picked, per seed, the best of the plans a search had run
+for *all* seeds together. That measures the grid, not the problem. Here every training seed
+gets its own coordinate search of the condition rule's nine parameters
+(:func:`agents.rule_search.coordinate_search` with that one seed: the rule tuned knowing the
+episode), started from the tuned rule, screened on the surrogate; its ``--refine-top`` best
+plans and the tuned rule are then re-run on the physics, where the seed's pick is made. The
+per-seed best is an *achievable* cost knowing the seed (an upper bound of the hindsight
+optimum within this family, not a policy); its paired saving against the tuned rule is what
+a learned policy that adapts perfectly to each episode *through this family's decisions*
+could win. A policy outside the family (other recipes per segment, other timings) could do
+better still, so this is an estimate of the headroom, not a proof of its limit.
+
+Each seed runs in its own process (``--workers``), its episodes in ``OUT/screen/seed_S.jsonl``
+and ``OUT/judge/seed_S.jsonl`` as they finish, its result in ``OUT/seeds/seed_S.json``;
+rerunning the same command resumes and recomputes nothing. The summary (per-seed costs, the
+paired saving with t and bootstrap 95 % CIs) goes to ``OUT/clairvoyant.json`` and a bar plot
+of the per-seed savings to ``OUT/clairvoyant.png``.
+
+    python scripts/clairvoyant_v1.py --seeds 20 --workers 2 --out results/clairvoyant_v1
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from agents.headroom import EnvSpecV1, grid_plans, run_plans
+from agents.rule_search import SEARCH_SPACES_V1, coordinate_search
+from agents.seeds import check_training_seeds, training_seeds
+from agents.stats import paired_difference
+from track_env.io.results import atomic_write_json, git_commit
+
+TUNED_CONDITION: dict[str, Any] = {
+    "trigger_ride_index": 0.5,
+    "trigger_deviation_mm": 8.0,
+    "trigger_chord_mm": 4.5,
+    "trigger_gap_mm": 8.0,
+    "trigger_unloading": 0.6,
+    "inspection_interval_years": None,
+    "work_deviation_mm": 4.0,
+    "work_gap_mm": 4.5,
+    "cooldown_years": 0.25,
+}
+"""The coordinate-tuned condition rule of the README's v1 table (``track-env tune-rules
+--search coordinate``, training seeds 0–19, judged on ``TrackMaintenanceFast-v1``; the
+teacher of the warm-started learners, ``agents/zoo/bc_*/warm_start.json``) [A]."""
+
+
+def _plan(params: dict[str, Any]):
+    return grid_plans("condition", "condition", {k: [v] for k, v in params.items()})[0]
+
+
+def search_seed(
+    seed: int,
+    start: dict[str, Any],
+    out: Path,
+    screen: EnvSpecV1,
+    judge: EnvSpecV1,
+    sweeps: int,
+    refine_top: int,
+) -> dict[str, Any]:
+    """One seed's hindsight search (screen) and judgement (physics); written to ``seeds/``."""
+    result_path = out / "seeds" / f"seed_{seed}.json"
+    if result_path.exists():
+        return json.loads(result_path.read_text(encoding="utf-8"))
+    t0 = time.perf_counter()
+    space = SEARCH_SPACES_V1["condition"]
+    search = coordinate_search(
+        "condition",
+        space["kind"],
+        start,
+        space["candidates"],
+        [seed],
+        screen,
+        out / "screen" / f"seed_{seed}.jsonl",
+        sweeps=sweeps,
+    )
+    params = [dict(r["params"]) for r in search["table"][:refine_top]]
+    if dict(start) not in params:
+        params.append(dict(start))
+    plans = [_plan(p) for p in params]
+    records = run_plans(plans, [seed], judge, out / "judge" / f"seed_{seed}.jsonl")
+    by_label = {r["label"]: r for r in records}
+    judged = sorted(
+        (
+            {
+                "label": p.label,
+                "params": dict(p.params),
+                "cost": by_label[p.label]["total_cost"],
+                "safety_end": by_label[p.label]["safety_end"],
+                "screen_cost": next(
+                    (r["mean_cost"] for r in search["table"] if r["label"] == p.label), None
+                ),
+            }
+            for p in plans
+        ),
+        key=lambda r: r["cost"],
+    )
+    tuned = next(r for r in judged if r["label"] == _plan(start).label)
+    result = {
+        "seed": seed,
+        "tuned_cost": tuned["cost"],
+        "best_cost": judged[0]["cost"],
+        "best_params": judged[0]["params"],
+        "best_label": judged[0]["label"],
+        "screen_best_cost": search["mean_cost"],
+        "screen_tuned_cost": next(
+            r["mean_cost"] for r in search["table"] if r["label"] == _plan(start).label
+        ),
+        "screen_plans": len(search["table"]),
+        "screen_sweeps": search["sweeps_run"],
+        "edges": search["edges"],
+        "judged": judged,
+        "wall_s": time.perf_counter() - t0,
+    }
+    atomic_write_json(result_path, result)
+    return result
+
+
+def _task(args: tuple) -> dict[str, Any]:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
+        return search_seed(*args)
+
+
+def summarise(results: list[dict[str, Any]], args: argparse.Namespace) -> dict[str, Any]:
+    """Per-seed costs, the paired saving of the per-seed best against the tuned rule."""
+    results = sorted(results, key=lambda r: r["seed"])
+    best = [r["best_cost"] for r in results]
+    tuned = [r["tuned_cost"] for r in results]
+    diff = paired_difference(best, tuned)
+    screen_diff = paired_difference(
+        [r["screen_best_cost"] for r in results], [r["screen_tuned_cost"] for r in results]
+    )
+    return {
+        "seeds": [r["seed"] for r in results],
+        "screen_env": args.screen_env_id,
+        "judge_env": args.env_id,
+        "start": TUNED_CONDITION,
+        "sweeps": args.sweeps,
+        "refine_top": args.refine_top,
+        "tuned_mean_cost": diff.reference_mean,
+        "clairvoyant_mean_cost": float(np.mean(best)),
+        # sign: per-seed best − tuned (negative: the hindsight pick is cheaper)
+        "paired": diff.to_json(),
+        "saving_percent": -100.0 * diff.relative,
+        "screen_saving_percent": -100.0 * screen_diff.relative,
+        "seeds_improved": int(sum(b < t for b, t in zip(best, tuned, strict=True))),
+        "episodes": {
+            "screen": int(sum(r["screen_plans"] for r in results)),
+            "judge": int(sum(len(r["judged"]) for r in results)),
+        },
+        "per_seed": [
+            {k: r[k] for k in ("seed", "tuned_cost", "best_cost", "best_label", "edges")}
+            for r in results
+        ],
+        "git_commit": git_commit(),
+    }
+
+
+def plot(summary: dict[str, Any], path: Path) -> None:
+    """Per-seed saving of the hindsight-tuned rule against the tuned rule, in %."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = summary["per_seed"]
+    saving = [100.0 * (r["tuned_cost"] - r["best_cost"]) / r["tuned_cost"] for r in rows]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.bar([str(r["seed"]) for r in rows], saving, color="tab:blue")
+    ax.axhline(summary["saving_percent"], color="k", ls="--", label="mean")
+    ax.axhline(10.0, color="tab:red", ls=":", label="issue 11 goal (10 %)")
+    ax.set_xlabel("training seed")
+    ax.set_ylabel("saving vs tuned rule [%]")
+    ax.set_title("Condition rule tuned per seed in hindsight (judged on the physics)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20, help="training seeds 0…N-1")
+    parser.add_argument("--workers", type=int, default=1, help="processes (one seed each)")
+    parser.add_argument("--sweeps", type=int, default=2, help="coordinate sweeps per seed")
+    parser.add_argument("--refine-top", type=int, default=5, help="screened plans re-judged")
+    parser.add_argument("--env-id", default="TrackMaintenanceFast-v1", help="judging env")
+    parser.add_argument("--screen-env-id", default="TrackMaintenanceSurrogate-v1")
+    parser.add_argument(
+        "--horizon-years", type=float, default=None, help="shorter episodes (smoke tests)"
+    )
+    parser.add_argument("--out", type=Path, default=Path("results/clairvoyant_v1"))
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    args = parser.parse_args(argv)
+    if args.seeds < 1 or args.workers < 1 or args.sweeps < 1 or args.refine_top < 1:
+        parser.error("--seeds, --workers, --sweeps and --refine-top must be ≥ 1")
+    seeds = check_training_seeds(training_seeds(args.seeds))
+    screen = EnvSpecV1(env_id=args.screen_env_id, horizon_years=args.horizon_years)
+    judge = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
+    _plan(TUNED_CONDITION)  # a bad start fails before any episode
+    for sub in ("screen", "judge", "seeds"):
+        (args.out / sub).mkdir(parents=True, exist_ok=True)
+    tasks = [
+        (s, TUNED_CONDITION, args.out, screen, judge, args.sweeps, args.refine_top) for s in seeds
+    ]
+    results = []
+    with tqdm(total=len(tasks), desc="seeds", disable=not sys.stderr.isatty()) as bar:
+        if args.workers == 1:
+            for task in tasks:
+                results.append(_task(task))
+                bar.update()
+        else:
+            import multiprocessing as mp
+
+            with mp.get_context("spawn").Pool(args.workers) as pool:
+                for res in pool.imap_unordered(_task, tasks):
+                    results.append(res)
+                    bar.update()
+                    print(
+                        f"seed {res['seed']}: tuned {res['tuned_cost']:.0f}, "
+                        f"best {res['best_cost']:.0f} ({res['wall_s']:.0f} s)",
+                        flush=True,
+                    )
+    summary = summarise(results, args)
+    atomic_write_json(args.out / "clairvoyant.json", summary)
+    plot(summary, args.out / "clairvoyant.png")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        p = summary["paired"]
+        print(
+            f"hindsight-tuned per seed: {summary['clairvoyant_mean_cost']:.0f} vs tuned "
+            f"{summary['tuned_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
+            f"(difference t-CI {p['low']:.0f} … {p['high']:.0f}), "
+            f"{summary['seeds_improved']} of {len(seeds)} seeds improved"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
