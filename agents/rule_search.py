@@ -39,6 +39,7 @@ __all__ = [
     "JUDGE_FILE",
     "SCREEN_FILE",
     "SEARCH_SPACES_V1",
+    "TUNED_CONDITION_V1",
     "coordinate_search",
     "search_rules_v1",
     "widen",
@@ -77,6 +78,21 @@ SEARCH_SPACES_V1: dict[str, dict[str, Any]] = {
     },
 }
 """Family → rule kind, start parameters and candidate values per parameter [A]."""
+
+TUNED_CONDITION_V1: dict[str, Any] = {
+    "trigger_ride_index": 0.5,
+    "trigger_deviation_mm": 8.0,
+    "trigger_chord_mm": 4.5,
+    "trigger_gap_mm": 8.0,
+    "trigger_unloading": 0.6,
+    "inspection_interval_years": None,
+    "work_deviation_mm": 4.0,
+    "work_gap_mm": 4.5,
+    "cooldown_years": 0.25,
+}
+"""The coordinate-tuned condition rule of the README's v1 table (``track-env tune-rules
+--search coordinate``, training seeds 0–19, judged on ``TrackMaintenanceFast-v1``; the
+teacher of the warm-started learners, ``agents/zoo/bc_*/warm_start.json``) [A]."""
 
 
 def widen(values: Sequence[Any], best: Any) -> list[Any]:

@@ -56,6 +56,7 @@ __all__ = [
     "RuleV1",
     "ScheduleRuleV1",
     "make_rule_v1",
+    "possession_action",
 ]
 
 
@@ -132,6 +133,19 @@ def _assemble(campaign: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """Action rows ``(B, 1 + n)``; segment choices zeroed outside a possession (ignored)."""
     seg = np.where((campaign == CAMPAIGN_POSSESSION)[:, None], segments, SEG_NOTHING)
     return np.concatenate([campaign[:, None], seg], axis=1).astype(np.int64)
+
+
+def possession_action(
+    obs: ObsV1, possess: np.ndarray, work_deviation_mm: float, work_gap_mm: float | None
+) -> np.ndarray:
+    """Action rows ``(B, 1 + n)``: a possession where ``possess``, with the condition rule's recipe.
+
+    The same action as :class:`ConditionRuleV1` takes at a possession (and nothing elsewhere),
+    for plans that decide *when* by other means (:mod:`agents.hindsight`); masks not applied.
+    """
+    possess = np.asarray(possess, dtype=bool).reshape(obs.batch)
+    campaign = np.where(possess, CAMPAIGN_POSSESSION, CAMPAIGN_NONE)
+    return _assemble(campaign, _recipe(obs, work_deviation_mm, work_gap_mm))
 
 
 @dataclass(frozen=True)

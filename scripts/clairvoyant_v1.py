@@ -34,25 +34,10 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.headroom import EnvSpecV1, grid_plans, run_plans
-from agents.rule_search import SEARCH_SPACES_V1, coordinate_search
+from agents.rule_search import SEARCH_SPACES_V1, TUNED_CONDITION_V1, coordinate_search
 from agents.seeds import check_training_seeds, training_seeds
 from agents.stats import paired_difference
 from track_env.io.results import atomic_write_json, git_commit
-
-TUNED_CONDITION: dict[str, Any] = {
-    "trigger_ride_index": 0.5,
-    "trigger_deviation_mm": 8.0,
-    "trigger_chord_mm": 4.5,
-    "trigger_gap_mm": 8.0,
-    "trigger_unloading": 0.6,
-    "inspection_interval_years": None,
-    "work_deviation_mm": 4.0,
-    "work_gap_mm": 4.5,
-    "cooldown_years": 0.25,
-}
-"""The coordinate-tuned condition rule of the README's v1 table (``track-env tune-rules
---search coordinate``, training seeds 0–19, judged on ``TrackMaintenanceFast-v1``; the
-teacher of the warm-started learners, ``agents/zoo/bc_*/warm_start.json``) [A]."""
 
 
 def _plan(params: dict[str, Any]):
@@ -146,7 +131,7 @@ def summarise(results: list[dict[str, Any]], args: argparse.Namespace) -> dict[s
         "seeds": [r["seed"] for r in results],
         "screen_env": args.screen_env_id,
         "judge_env": args.env_id,
-        "start": TUNED_CONDITION,
+        "start": TUNED_CONDITION_V1,
         "sweeps": args.sweeps,
         "refine_top": args.refine_top,
         "tuned_mean_cost": diff.reference_mean,
@@ -190,6 +175,12 @@ def plot(summary: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+def _ci(paired: dict[str, Any]) -> str:
+    if paired["low"] is None:
+        return "undefined for one seed"
+    return f"{paired['low']:.0f} … {paired['high']:.0f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20, help="training seeds 0…N-1")
@@ -209,12 +200,11 @@ def main(argv: list[str] | None = None) -> int:
     seeds = check_training_seeds(training_seeds(args.seeds))
     screen = EnvSpecV1(env_id=args.screen_env_id, horizon_years=args.horizon_years)
     judge = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
-    _plan(TUNED_CONDITION)  # a bad start fails before any episode
+    _plan(TUNED_CONDITION_V1)  # a bad start fails before any episode
     for sub in ("screen", "judge", "seeds"):
         (args.out / sub).mkdir(parents=True, exist_ok=True)
-    tasks = [
-        (s, TUNED_CONDITION, args.out, screen, judge, args.sweeps, args.refine_top) for s in seeds
-    ]
+    start = TUNED_CONDITION_V1
+    tasks = [(s, start, args.out, screen, judge, args.sweeps, args.refine_top) for s in seeds]
     results = []
     with tqdm(total=len(tasks), desc="seeds", disable=not sys.stderr.isatty()) as bar:
         if args.workers == 1:
@@ -243,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"hindsight-tuned per seed: {summary['clairvoyant_mean_cost']:.0f} vs tuned "
             f"{summary['tuned_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
-            f"(difference t-CI {p['low']:.0f} … {p['high']:.0f}), "
+            f"(difference t-CI {_ci(p)}), "
             f"{summary['seeds_improved']} of {len(seeds)} seeds improved"
         )
     return 0

@@ -1,0 +1,174 @@
+"""What perfect timing could win over the tuned rule: hindsight possession plans per episode.
+
+For each episode (``reset(seed)``, evaluation seeds 100000… by default: the README table's
+episodes), :func:`agents.hindsight.hindsight_search` starts from the epochs at which the
+tuned condition rule possessed and searches, knowing the episode, for the cheapest set of
+possession epochs with the rule's recipe at each (a clairvoyant reference, not a policy; the
+rule's triggers are replaced by the plan). The paired saving of these plans against the tuned
+rule on the same episodes is what adapting the *timing* to each episode is worth; a learner
+must also find it without knowing the episode.
+
+Each seed runs in its own process (``--workers``) and is written to ``OUT/seeds/seed_S.json``
+when done; a rerun skips the seeds done. The summary (per-seed costs, the paired saving with
+t and bootstrap 95 % CIs) goes to ``OUT/hindsight.json``, a bar plot to ``OUT/hindsight.png``.
+
+    python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 1 h
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from agents.headroom import EnvSpecV1
+from agents.hindsight import TimedEpisode, hindsight_search, rule_epochs
+from agents.rule_search import TUNED_CONDITION_V1 as TUNED_CONDITION
+from agents.seeds import EVAL_SEED_START
+from agents.stats import paired_difference
+from track_env.io.results import atomic_write_json, git_commit
+
+
+def search_seed(seed: int, out: Path, spec: EnvSpecV1, max_episodes: int) -> dict[str, Any]:
+    """One episode's hindsight search from the tuned rule's possessions; written to ``seeds/``."""
+    path = out / "seeds" / f"seed_{seed}.json"
+    if path.exists():
+        return json.loads(path.read_text(encoding="utf-8"))
+    epochs, rule_cost = rule_epochs(spec, seed, TUNED_CONDITION)
+    episode = TimedEpisode(
+        spec, seed, TUNED_CONDITION["work_deviation_mm"], TUNED_CONDITION["work_gap_mm"]
+    )
+    result = hindsight_search(episode, epochs, max_episodes=max_episodes)
+    result = {"seed": seed, "rule_cost": rule_cost, "rule_epochs": epochs, **result}
+    atomic_write_json(path, result)
+    return result
+
+
+def _task(args: tuple) -> dict[str, Any]:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
+        return search_seed(*args)
+
+
+def summarise(results: list[dict[str, Any]], spec: EnvSpecV1, max_episodes: int) -> dict:
+    """Per-seed costs and the paired difference hindsight − rule (negative: cheaper)."""
+    results = sorted(results, key=lambda r: r["seed"])
+    best = [r["best"]["fresh_cost"] for r in results]
+    rule = [r["rule_cost"] for r in results]
+    diff = paired_difference(best, rule)
+    return {
+        "env": json.loads(spec.key()),
+        "rule": {"kind": "condition", "params": TUNED_CONDITION},
+        "max_episodes": max_episodes,
+        "seeds": [r["seed"] for r in results],
+        "rule_mean_cost": diff.reference_mean,
+        "hindsight_mean_cost": float(np.mean(best)),
+        "paired": diff.to_json(),
+        "saving_percent": -100.0 * diff.relative,
+        "seeds_improved": int(sum(b < r for b, r in zip(best, rule, strict=True))),
+        "converged": int(sum(r["converged"] for r in results)),
+        "episodes_run": int(sum(r["episodes_run"] for r in results)),
+        "per_seed": [
+            {
+                "seed": r["seed"],
+                "rule_cost": r["rule_cost"],
+                "rule_epochs": r["rule_epochs"],
+                "best_cost": r["best"]["fresh_cost"],
+                "best_epochs": r["best"]["epochs"],
+                "converged": r["converged"],
+            }
+            for r in results
+        ],
+        "git_commit": git_commit(),
+    }
+
+
+def plot(summary: dict[str, Any], path: Path) -> None:
+    """Per-seed saving of the hindsight plan against the tuned rule, in %."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = summary["per_seed"]
+    saving = [100.0 * (r["rule_cost"] - r["best_cost"]) / r["rule_cost"] for r in rows]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.bar([str(r["seed"]) for r in rows], saving, color="tab:blue")
+    ax.axhline(summary["saving_percent"], color="k", ls="--", label="mean")
+    ax.axhline(10.0, color="tab:red", ls=":", label="issue 11 goal (10 %)")
+    ax.set_xlabel("seed")
+    ax.set_ylabel("saving vs tuned rule [%]")
+    ax.set_title("Possession timing chosen in hindsight, the rule's recipe (physics)")
+    ax.tick_params(axis="x", labelrotation=45)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _ci(paired: dict[str, Any]) -> str:
+    if paired["low"] is None:
+        return "undefined for one seed"
+    return f"{paired['low']:.0f} … {paired['high']:.0f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10, help="episodes")
+    parser.add_argument("--first-seed", type=int, default=EVAL_SEED_START)
+    parser.add_argument("--workers", type=int, default=1, help="processes (one seed each)")
+    parser.add_argument("--max-episodes", type=int, default=40, help="search budget per seed")
+    parser.add_argument("--env-id", default="TrackMaintenanceFast-v1")
+    parser.add_argument("--horizon-years", type=float, default=None, help="shorter episodes")
+    parser.add_argument("--out", type=Path, default=Path("results/hindsight_v1"))
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    args = parser.parse_args(argv)
+    if min(args.seeds, args.workers, args.max_episodes) < 1 or args.first_seed < 0:
+        parser.error("--seeds, --workers and --max-episodes must be ≥ 1, --first-seed ≥ 0")
+    spec = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
+    (args.out / "seeds").mkdir(parents=True, exist_ok=True)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    tasks = [(s, args.out, spec, args.max_episodes) for s in seeds]
+    results = []
+    with tqdm(total=len(tasks), desc="seeds", disable=not sys.stderr.isatty()) as bar:
+        if args.workers == 1:
+            for task in tasks:
+                results.append(_task(task))
+                bar.update()
+        else:
+            import multiprocessing as mp
+
+            with mp.get_context("spawn").Pool(args.workers) as pool:
+                for res in pool.imap_unordered(_task, tasks):
+                    results.append(res)
+                    bar.update()
+                    print(
+                        f"seed {res['seed']}: rule {res['rule_cost']:.0f} at {res['rule_epochs']}, "
+                        f"hindsight {res['best']['fresh_cost']:.0f} at {res['best']['epochs']} "
+                        f"({res['episodes_run']} episodes, {res['wall_s']:.0f} s)",
+                        flush=True,
+                    )
+    summary = summarise(results, spec, args.max_episodes)
+    atomic_write_json(args.out / "hindsight.json", summary)
+    plot(summary, args.out / "hindsight.png")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        p = summary["paired"]
+        print(
+            f"hindsight timing: {summary['hindsight_mean_cost']:.0f} vs rule "
+            f"{summary['rule_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
+            f"(difference t-CI {_ci(p)}), "
+            f"{summary['seeds_improved']} of {len(results)} seeds improved"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

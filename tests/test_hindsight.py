@@ -1,0 +1,73 @@
+"""Hindsight possession plans (agents.hindsight): the recipe equals the rule's, the neighbour
+moves, and on short physics episodes: the rule's epochs reproduce its cost, a resumed run
+agrees with a fresh one, the search never ends costlier than it started."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.headroom import EnvSpecV1
+from agents.hindsight import TimedEpisode, _neighbours, hindsight_search, rule_epochs
+from agents.obs_v1 import view_observation
+from agents.rule_search import TUNED_CONDITION_V1
+from agents.rules_v1 import CAMPAIGN_NONE, ConditionRuleV1, possession_action
+from tests.test_rules_v1 import obs
+
+SPEC = EnvSpecV1(env_id="TrackMaintenanceFast-v1", horizon_years=2.0)  # 4 epochs
+
+
+def test_possession_action_is_the_condition_rules_action_at_a_possession():
+    rule = ConditionRuleV1(trigger_deviation_mm=4.0, work_deviation_mm=1.5, work_gap_mm=1.0)
+    o = obs(3.0, deviation=(5.0, 0.5, 2.0, 0.5), gap=(0.0, 1.5, 0.5, 0.0), inspected_age=0.5)
+    ruled, _ = rule.predict(o)
+    view, _ = view_observation(o)
+    mine = possession_action(view, np.array([True]), 1.5, 1.0)[0]
+    assert mine.tolist() == ruled.tolist()
+    idle = possession_action(view, np.array([False]), 1.5, 1.0)[0]
+    assert idle.tolist() == [CAMPAIGN_NONE, 0, 0, 0, 0]
+
+
+def test_neighbours_leave_out_move_and_add():
+    plans = list(_neighbours(frozenset({2, 5}), 8, 4))
+    assert plans[:2] == [frozenset({5}), frozenset({2})]  # left out first
+    assert frozenset({3, 5}) in plans and frozenset({2, 7}) in plans  # moved later
+    assert frozenset({1, 5}) in plans and frozenset({2, 4}) in plans  # moved earlier
+    assert frozenset({0, 2, 5}) in plans and frozenset({2, 4, 5}) in plans  # added
+    assert all(max(p, default=0) < 8 and min(p, default=0) >= 0 for p in plans)
+    assert frozenset({2, 5}) not in plans and len(plans) == len(set(plans))  # no collisions
+
+
+@pytest.mark.slow
+def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
+    # a rule that possesses at once (ride trigger 0), then waits a year
+    params = {**TUNED_CONDITION_V1, "trigger_ride_index": 0.0, "cooldown_years": 1.0}
+    epochs, rule_cost = rule_epochs(SPEC, 7, params)
+    assert epochs == [0, 2]
+    episode = TimedEpisode(SPEC, 7, params["work_deviation_mm"], params["work_gap_mm"])
+    assert episode.n_epochs == 4
+    run = episode.run(frozenset(epochs))
+    assert run.cost == pytest.approx(rule_cost, rel=1e-9)
+    assert run.possessions == epochs and len(run.snapshots) == 4
+    later = episode.run(frozenset({0, 3}), base=run)  # resumed at epoch 2
+    assert episode.epochs_run == 4 + 2
+    assert later.cost == pytest.approx(episode.fresh_cost(frozenset({0, 3})), rel=1e-9)
+    assert later.cost != pytest.approx(run.cost, rel=1e-6)
+
+    result = hindsight_search(episode, epochs, max_episodes=3)
+    assert result["start"]["cost"] == pytest.approx(rule_cost, rel=1e-9)
+    assert result["best"]["cost"] <= result["start"]["cost"]
+    assert result["best"]["fresh_cost"] == pytest.approx(result["best"]["cost"], rel=1e-9)
+    costs = [m["cost"] for m in result["moves"]]
+    assert costs == sorted(costs, reverse=True)  # every accepted move is cheaper
+    assert result["episodes_run"] <= 3
+
+
+def test_bad_inputs_are_refused():
+    with pytest.raises(ValueError, match="cannot be snapshotted"):
+        TimedEpisode(EnvSpecV1("TrackMaintenanceSurrogate-v1", horizon_years=1.0), 0, 4.0, 4.5)
+    episode = TimedEpisode(SPEC, 0, 4.0, 4.5)
+    with pytest.raises(ValueError, match="outside 0 … 3"):
+        hindsight_search(episode, [4])
+    with pytest.raises(ValueError, match="max_episodes = 0"):
+        hindsight_search(episode, [0], max_episodes=0)
