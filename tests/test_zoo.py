@@ -28,3 +28,23 @@ def test_zoo_policy_plays_a_physics_episode_with_valid_actions(name: str) -> Non
     assert record["steps"] == 2 and record["invalid_actions"] == 0
     card = (ZOO_DIR / name / "model_card.md").read_text()
     assert "TrackMaintenanceSurrogate-v1" in card and "TrackMaintenanceFast-v1" in card
+
+
+def test_committed_tuned_rules_are_the_warm_starts_teacher_and_the_search_constant() -> None:
+    """agents/zoo/tuned_rules_v1.json (the README table's rules) loads as a v1 tuned-rules file,
+    and its condition rule is the teacher every warm-started entry records and the constant
+    the hindsight studies start from — so the three cannot drift apart."""
+    import json
+
+    from agents.rule_search import TUNED_CONDITION_V1
+    from agents.tune_v1 import load_tuned_rules_v1
+
+    tuned, data = load_tuned_rules_v1(ZOO_DIR / "tuned_rules_v1.json")
+    assert set(tuned) == {"condition", "schedule"} and data["best_rule"] == "condition"
+    assert tuned["condition"] == TUNED_CONDITION_V1
+    assert tuned["schedule"] == {"period_years": 7.5, "work_deviation_mm": 1.5}
+    teachers = [ZOO_DIR / n / "warm_start.json" for n in ENTRIES if n.startswith("bc_")]
+    assert teachers
+    for path in teachers:
+        params = json.loads(path.read_text())["config"]["params"]
+        assert params == TUNED_CONDITION_V1, path
