@@ -25,15 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from agents.headroom import EnvSpecV1, grid_plans, run_plans
+from agents.hindsight import ci_text, map_seeds, plot_savings
 from agents.rule_search import SEARCH_SPACES_V1, TUNED_CONDITION_V1, coordinate_search
 from agents.seeds import check_training_seeds, training_seeds
 from agents.stats import paired_difference
@@ -111,13 +110,6 @@ def search_seed(
     return result
 
 
-def _task(args: tuple) -> dict[str, Any]:
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
-        return search_seed(*args)
-
-
 def summarise(results: list[dict[str, Any]], args: argparse.Namespace) -> dict[str, Any]:
     """Per-seed costs, the paired saving of the per-seed best against the tuned rule."""
     results = sorted(results, key=lambda r: r["seed"])
@@ -153,34 +145,6 @@ def summarise(results: list[dict[str, Any]], args: argparse.Namespace) -> dict[s
     }
 
 
-def plot(summary: dict[str, Any], path: Path) -> None:
-    """Per-seed saving of the hindsight-tuned rule against the tuned rule, in %."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = summary["per_seed"]
-    saving = [100.0 * (r["tuned_cost"] - r["best_cost"]) / r["tuned_cost"] for r in rows]
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.bar([str(r["seed"]) for r in rows], saving, color="tab:blue")
-    ax.axhline(summary["saving_percent"], color="k", ls="--", label="mean")
-    ax.axhline(10.0, color="tab:red", ls=":", label="issue 11 goal (10 %)")
-    ax.set_xlabel("training seed")
-    ax.set_ylabel("saving vs tuned rule [%]")
-    ax.set_title("Condition rule tuned per seed in hindsight (judged on the physics)")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _ci(paired: dict[str, Any]) -> str:
-    if paired["low"] is None:
-        return "undefined for one seed"
-    return f"{paired['low']:.0f} … {paired['high']:.0f}"
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20, help="training seeds 0…N-1")
@@ -205,27 +169,27 @@ def main(argv: list[str] | None = None) -> int:
         (args.out / sub).mkdir(parents=True, exist_ok=True)
     start = TUNED_CONDITION_V1
     tasks = [(s, start, args.out, screen, judge, args.sweeps, args.refine_top) for s in seeds]
-    results = []
-    with tqdm(total=len(tasks), desc="seeds", disable=not sys.stderr.isatty()) as bar:
-        if args.workers == 1:
-            for task in tasks:
-                results.append(_task(task))
-                bar.update()
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("spawn").Pool(args.workers) as pool:
-                for res in pool.imap_unordered(_task, tasks):
-                    results.append(res)
-                    bar.update()
-                    print(
-                        f"seed {res['seed']}: tuned {res['tuned_cost']:.0f}, "
-                        f"best {res['best_cost']:.0f} ({res['wall_s']:.0f} s)",
-                        flush=True,
-                    )
+    results = map_seeds(
+        search_seed,
+        tasks,
+        args.workers,
+        lambda r: print(
+            f"seed {r['seed']}: tuned {r['tuned_cost']:.0f}, "
+            f"best {r['best_cost']:.0f} ({r['wall_s']:.0f} s)",
+            flush=True,
+        ),
+    )
     summary = summarise(results, args)
     atomic_write_json(args.out / "clairvoyant.json", summary)
-    plot(summary, args.out / "clairvoyant.png")
+    rows = summary["per_seed"]
+    plot_savings(
+        [r["seed"] for r in rows],
+        [r["tuned_cost"] for r in rows],
+        [r["best_cost"] for r in rows],
+        "Condition rule tuned per seed in hindsight (judged on the physics)",
+        args.out / "clairvoyant.png",
+        xlabel="training seed",
+    )
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -233,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"hindsight-tuned per seed: {summary['clairvoyant_mean_cost']:.0f} vs tuned "
             f"{summary['tuned_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
-            f"(difference t-CI {_ci(p)}), "
+            f"(difference t-CI {ci_text(p)}), "
             f"{summary['seeds_improved']} of {len(seeds)} seeds improved"
         )
     return 0

@@ -19,15 +19,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from agents.headroom import EnvSpecV1
-from agents.hindsight import TimedEpisode, hindsight_search, rule_epochs
+from agents.hindsight import (
+    TimedEpisode,
+    ci_text,
+    hindsight_search,
+    map_seeds,
+    plot_savings,
+    rule_epochs,
+)
 from agents.rule_search import TUNED_CONDITION_V1 as TUNED_CONDITION
 from agents.seeds import EVAL_SEED_START
 from agents.stats import paired_difference
@@ -47,13 +52,6 @@ def search_seed(seed: int, out: Path, spec: EnvSpecV1, max_episodes: int) -> dic
     result = {"seed": seed, "rule_cost": rule_cost, "rule_epochs": epochs, **result}
     atomic_write_json(path, result)
     return result
-
-
-def _task(args: tuple) -> dict[str, Any]:
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
-        return search_seed(*args)
 
 
 def summarise(results: list[dict[str, Any]], spec: EnvSpecV1, max_episodes: int) -> dict:
@@ -89,35 +87,6 @@ def summarise(results: list[dict[str, Any]], spec: EnvSpecV1, max_episodes: int)
     }
 
 
-def plot(summary: dict[str, Any], path: Path) -> None:
-    """Per-seed saving of the hindsight plan against the tuned rule, in %."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = summary["per_seed"]
-    saving = [100.0 * (r["rule_cost"] - r["best_cost"]) / r["rule_cost"] for r in rows]
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.bar([str(r["seed"]) for r in rows], saving, color="tab:blue")
-    ax.axhline(summary["saving_percent"], color="k", ls="--", label="mean")
-    ax.axhline(10.0, color="tab:red", ls=":", label="issue 11 goal (10 %)")
-    ax.set_xlabel("seed")
-    ax.set_ylabel("saving vs tuned rule [%]")
-    ax.set_title("Possession timing chosen in hindsight, the rule's recipe (physics)")
-    ax.tick_params(axis="x", labelrotation=45)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _ci(paired: dict[str, Any]) -> str:
-    if paired["low"] is None:
-        return "undefined for one seed"
-    return f"{paired['low']:.0f} … {paired['high']:.0f}"
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10, help="episodes")
@@ -135,28 +104,28 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "seeds").mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     tasks = [(s, args.out, spec, args.max_episodes) for s in seeds]
-    results = []
-    with tqdm(total=len(tasks), desc="seeds", disable=not sys.stderr.isatty()) as bar:
-        if args.workers == 1:
-            for task in tasks:
-                results.append(_task(task))
-                bar.update()
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("spawn").Pool(args.workers) as pool:
-                for res in pool.imap_unordered(_task, tasks):
-                    results.append(res)
-                    bar.update()
-                    print(
-                        f"seed {res['seed']}: rule {res['rule_cost']:.0f} at {res['rule_epochs']}, "
-                        f"hindsight {res['best']['fresh_cost']:.0f} at {res['best']['epochs']} "
-                        f"({res['episodes_run']} episodes, {res['wall_s']:.0f} s)",
-                        flush=True,
-                    )
+    results = map_seeds(
+        search_seed,
+        tasks,
+        args.workers,
+        lambda r: print(
+            f"seed {r['seed']}: rule {r['rule_cost']:.0f} at {r['rule_epochs']}, "
+            f"hindsight {r['best']['fresh_cost']:.0f} at {r['best']['epochs']} "
+            f"({r['episodes_run']} episodes, {r['wall_s']:.0f} s)",
+            flush=True,
+        ),
+    )
     summary = summarise(results, spec, args.max_episodes)
     atomic_write_json(args.out / "hindsight.json", summary)
-    plot(summary, args.out / "hindsight.png")
+    rows = summary["per_seed"]
+    plot_savings(
+        [r["seed"] for r in rows],
+        [r["rule_cost"] for r in rows],
+        [r["best_cost"] for r in rows],
+        "Possession timing chosen in hindsight, the rule's recipe (physics)",
+        args.out / "hindsight.png",
+        xlabel="seed",
+    )
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -164,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"hindsight timing: {summary['hindsight_mean_cost']:.0f} vs rule "
             f"{summary['rule_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
-            f"(difference t-CI {_ci(p)}), "
+            f"(difference t-CI {ci_text(p)}), "
             f"{summary['seeds_improved']} of {len(results)} seeds improved"
         )
     return 0

@@ -71,3 +71,25 @@ def test_bad_inputs_are_refused():
         hindsight_search(episode, [4])
     with pytest.raises(ValueError, match="max_episodes = 0"):
         hindsight_search(episode, [0], max_episodes=0)
+
+
+@pytest.mark.slow
+def test_script_writes_the_summary_and_resumes(repo_root, tmp_path, capsys):
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("hs", repo_root / "scripts" / "hindsight_v1.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    argv = ["--seeds", "1", "--first-seed", "3", "--horizon-years", "1", "--max-episodes", "2"]
+    assert script.main([*argv, "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "hindsight.json").read_text())
+    (row,) = summary["per_seed"]
+    assert row["seed"] == 3 and row["best_cost"] <= row["rule_cost"] * (1 + 1e-9)
+    assert summary["hindsight_mean_cost"] == pytest.approx(row["best_cost"])
+    assert (tmp_path / "hindsight.png").stat().st_size > 0
+    seed_file = tmp_path / "seeds" / "seed_3.json"
+    before = seed_file.read_text()
+    assert script.main([*argv, "--out", str(tmp_path)]) == 0  # resumed: nothing re-run
+    assert seed_file.read_text() == before
+    assert "saving" in capsys.readouterr().out
