@@ -12,7 +12,7 @@ Each seed runs in its own process (``--workers``) and is written to ``OUT/seeds/
 when done; a rerun skips the seeds done. The summary (per-seed costs, the paired saving with
 t and bootstrap 95 % CIs) goes to ``OUT/hindsight.json``, a bar plot to ``OUT/hindsight.png``.
 
-    python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 1 h
+    python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 40 min
 """
 
 from __future__ import annotations
