@@ -48,7 +48,7 @@ __all__ = [
     "run_plans",
 ]
 
-FAMILIES = ("do_nothing", "schedule", "condition")
+FAMILIES = ("do_nothing", "schedule", "condition", "condition_horizon")
 """Plan families, in report order."""
 
 CONDITION_FIXED = {

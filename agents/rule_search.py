@@ -94,6 +94,23 @@ TUNED_CONDITION_V1: dict[str, Any] = {
 --search coordinate``, training seeds 0–19, judged on ``TrackMaintenanceFast-v1``; the
 teacher of the warm-started learners, ``agents/zoo/bc_*/warm_start.json``) [A]."""
 
+SEARCH_SPACES_V1["condition_horizon"] = {
+    "kind": "condition_horizon",
+    # the tuned condition rule, no horizon test yet: the search starts at the best rule
+    "start": {**TUNED_CONDITION_V1, "end_cutoff_years": 0.0, "min_ride_years": 0.0},
+    # [year, year, -, mm]: the two horizon parameters first, then the two triggers that call
+    # most possessions (what the horizon test lets through may make other triggers pay). The
+    # other seven stay at the tuned rule's values: searched on the physics directly (the
+    # surrogate's per-episode error is as large as the differences), a full sweep would cost
+    # ~2 h on 2 cores.
+    "candidates": {
+        "end_cutoff_years": [0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0],
+        "min_ride_years": [0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
+        "trigger_ride_index": [0.4, 0.5, 0.7],
+        "trigger_deviation_mm": [6.0, 8.0, 12.0],
+    },
+}
+
 
 def widen(values: Sequence[Any], best: Any) -> list[Any]:
     """``values`` with one more beyond the edge where ``best`` is the first or last number.

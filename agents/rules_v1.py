@@ -18,6 +18,9 @@ masked choice by the nearest valid one (:func:`agents.obs_v1.apply_masks_v1`).
   ride index exceeds its trigger; an inspection-only campaign every
   ``inspection_interval_years`` otherwise. The possession's recipe is the schedule's, plus
   grout lift where the last inspection found a gap deeper than ``work_gap_mm``.
+* :class:`HorizonConditionRuleV1` — the condition rule that weighs the time left: near the
+  horizon only the safety trigger (unloading) calls a possession, and a merely rough track
+  is repaired only while enough ride-quality cost is still to come.
 
 Both keep a small ``state`` (the schedule: the last campaign's period index, as
 :class:`agents.rules.PeriodicRule`; the condition rule: the last possession's time); pass
@@ -53,6 +56,7 @@ __all__ = [
     "RULES_V1",
     "ConditionRuleV1",
     "DoNothingV1",
+    "HorizonConditionRuleV1",
     "RuleV1",
     "ScheduleRuleV1",
     "make_rule_v1",
@@ -256,13 +260,14 @@ class ConditionRuleV1(RuleV1):
         fresh_gap = obs.inspected & (obs.inspection_gap_mm > self.trigger_gap_mm)
         # a gap found before the last work on that segment has been treated since
         fresh_gap &= obs.inspection_age_years <= obs.years_since_work
-        trigger = (
+        condition = (
             np.any(obs.deviation_mm > self.trigger_deviation_mm, axis=1)
             | np.any(obs.chord_mm > self.trigger_chord_mm, axis=1)
             | np.any(fresh_gap, axis=1)
-            | (obs.unloading_rate > self.trigger_unloading)
             | (obs.ride_index > self.trigger_ride_index)
         )
+        safety = obs.unloading_rate > self.trigger_unloading
+        trigger = safety | (condition & self._worth_it(obs))
         inspect = np.zeros(obs.batch, dtype=bool)
         if self.inspection_interval_years is not None:
             age = obs.inspection_age_years.min(axis=1)  # elapsed time if never inspected
@@ -281,11 +286,62 @@ class ConditionRuleV1(RuleV1):
         recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm)
         return _assemble(campaign, recipe), np.where(possess, years, last)
 
+    def _worth_it(self, obs: ObsV1) -> np.ndarray:
+        """``(B,)``: whether a condition trigger (all but unloading) may call a possession."""
+        return np.ones(obs.batch, dtype=bool)
+
+
+@dataclass(frozen=True)
+class HorizonConditionRuleV1(ConditionRuleV1):
+    """The condition rule that also weighs the time left before the horizon.
+
+    A possession costs the same whenever it is taken, but what it saves (the ride-quality cost
+    of the passes still to come, the next campaigns it makes unnecessary) shrinks with the time
+    left: near the end of the service life considered, repairing a track that is merely rough
+    can cost more than running on it. So the condition triggers (deviation, chord, inspected
+    gap, ride index) call a possession only when
+
+    * at least ``end_cutoff_years`` are left before the horizon (half a decision step of
+      tolerance: with 2 years and 0.5-year steps, a possession at 28 years of 30 is allowed, one
+      at 28.5 years is not), and
+    * ``ride_index² × years_left ≥ min_ride_years`` [year]: the ride-quality cost is
+      proportional to ride_index² per pass, so this product measures the ride cost still to
+      come if nothing is done (0: no such test).
+
+    The unloading trigger, the safety one, always calls a possession: the time left never
+    excuses a safety end. With both parameters 0 the rule is :class:`ConditionRuleV1`.
+
+    Args:
+        end_cutoff_years: years before the horizon after which only the unloading trigger
+            calls a possession [year].
+        min_ride_years: least ``ride_index² × years_left`` for a condition-called possession
+            [year].
+        (the rest as :class:`ConditionRuleV1`)
+    """
+
+    name: ClassVar[str] = "condition_horizon"
+    end_cutoff_years: float = 0.0
+    min_ride_years: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check("end_cutoff_years", self.end_cutoff_years)
+        _check("min_ride_years", self.min_ride_years)
+
+    def _worth_it(self, obs: ObsV1) -> np.ndarray:
+        years_left = (1.0 - obs.elapsed_fraction) * self.horizon_years
+        in_time = (self.end_cutoff_years <= 0.0) | (
+            years_left + 0.5 * obs.step_years > self.end_cutoff_years
+        )
+        rough = obs.ride_index**2 * years_left >= self.min_ride_years
+        return in_time & rough
+
 
 RULES_V1: dict[str, type[RuleV1]] = {
     DoNothingV1.name: DoNothingV1,
     ScheduleRuleV1.name: ScheduleRuleV1,
     ConditionRuleV1.name: ConditionRuleV1,
+    HorizonConditionRuleV1.name: HorizonConditionRuleV1,
 }
 """v1 rule classes by name."""
 

@@ -237,3 +237,46 @@ def test_make_rule_and_bad_parameters():
         ScheduleRuleV1(period_years=0.0)
     with pytest.raises(ValueError, match="length"):
         view_observation(np.zeros(7))
+
+
+def _horizon(**params):
+    return make_rule_v1("condition_horizon", horizon_years=HORIZON, **params)
+
+
+def test_horizon_rule_with_no_cutoff_is_the_condition_rule():
+    rng = np.random.default_rng(3)
+    base = ConditionRuleV1(horizon_years=HORIZON, inspection_interval_years=None)
+    rule = _horizon(inspection_interval_years=None)
+    for _ in range(40):
+        o = obs(
+            years=float(rng.uniform(0, HORIZON)),
+            ride=float(rng.uniform(0, 1.5)),
+            deviation=rng.uniform(0, 8, N),
+            unloading=float(rng.uniform(0, 0.8)),
+        )
+        np.testing.assert_array_equal(rule.predict(o)[0], base.predict(o)[0])
+
+
+def test_horizon_cutoff_stops_condition_possessions_near_the_end():
+    rule = _horizon(end_cutoff_years=2.0, inspection_interval_years=None)
+    rough = {"deviation": (9.0, 0.5, 0.5, 0.5)}  # over the 4 mm deviation trigger
+    # 2 years left: still allowed (half a step of tolerance); 1.5 years left: not
+    assert rule.predict(obs(8.0, **rough))[0][0] == CAMPAIGN_POSSESSION
+    assert rule.predict(obs(8.5, **rough))[0][0] == CAMPAIGN_NONE
+    # the safety trigger still calls one, however little time is left
+    assert rule.predict(obs(9.5, unloading=0.7, **rough))[0][0] == CAMPAIGN_POSSESSION
+
+
+def test_horizon_ride_test_weighs_ride_cost_still_to_come():
+    rule = _horizon(min_ride_years=4.0, inspection_interval_years=None)
+    # ride index 1.2 (over its 1.0 trigger): 1.44 × 5 years left = 7.2 ≥ 4 → possession
+    assert rule.predict(obs(5.0, ride=1.2))[0][0] == CAMPAIGN_POSSESSION
+    # 1.44 × 2 years left = 2.9 < 4 → none; the safety trigger overrides
+    assert rule.predict(obs(8.0, ride=1.2))[0][0] == CAMPAIGN_NONE
+    assert rule.predict(obs(8.0, ride=1.2, unloading=0.7))[0][0] == CAMPAIGN_POSSESSION
+
+
+@pytest.mark.parametrize("key", ["end_cutoff_years", "min_ride_years"])
+def test_horizon_rule_refuses_bad_values(key):
+    with pytest.raises(ValueError, match=key):
+        _horizon(**{key: -1.0})
