@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.residual_v1 import residual_from_config
 from agents.warm_start_config import check_warm_start
 from track_env.env.config import EnvConfig, load_env_config
 from track_env.env.config_v1 import EnvConfigV1, load_env_config_v1
@@ -144,6 +145,7 @@ class AgentConfig(Validated):
     normalize_advantage: bool | None = None
     target_kl: float | None = param("", "early-stop KL", default=None, lo=0, lo_open=True)
     warm_start: Any = None  # null, or a mapping checked by agents.warm_start_config
+    residual: Any = None  # null, or a mapping checked by agents.residual_v1
 
     def _check(self) -> None:
         for key in ("env_kwargs", "env_config_overrides", "policy_kwargs"):
@@ -169,6 +171,10 @@ class AgentConfig(Validated):
         if act is not None and act not in ACTIVATIONS:
             raise ConfigError("policy_kwargs.activation_fn", act, ", ".join(ACTIVATIONS))
         check_warm_start(self.warm_start, self.algo, self.env_id, self.env_kwargs)  # None: ok
+        if self.residual is not None and self.warm_start is not None:
+            raise ConfigError("residual", self.residual, "null with a warm_start (one or other)")
+        # the horizon is the env config's; any positive one checks the block here
+        residual_from_config(self.residual, 30.0, self.algo, self.env_id, self.env_kwargs)
 
     def algo_kwargs(self) -> dict[str, Any]:
         """The algorithm arguments that were given (``None`` ones left out)."""

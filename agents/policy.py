@@ -226,7 +226,11 @@ def load_policy(
         if not vn_path.is_file():
             raise FileNotFoundError(f"no VecNormalize statistics {vn_path}")
     norm = _load_pickle(vn_path) if vn_path is not None else None
-    return SavedPolicy(model, norm, path, vn_path, run)
+    saved = SavedPolicy(model, norm, path, vn_path, run)
+    from agents.residual_v1 import ResidualPolicy, find_residual_spec  # noqa: PLC0415
+
+    residual = find_residual_spec(path)  # a residual learner acts through its rule
+    return saved if residual is None else ResidualPolicy(saved, residual)
 
 
 def load_agent(run_dir: str | Path, which: str = "final", device: str = "cpu") -> SavedPolicy:

@@ -52,6 +52,12 @@ from agents.config import (
     validate_agent_config,
 )
 from agents.policy import algo_class
+from agents.residual_v1 import (
+    ResidualSpec,
+    ResidualVecEnvV1,
+    residual_from_config,
+    set_follow_bias,
+)
 from agents.run_folder import (
     RUN_JSON,
     RunSettings,
@@ -114,16 +120,29 @@ def _vec_env(cfg: AgentConfig, env_config: AnyEnvConfig, n: int) -> Any:
         from track_env.env.batched import BatchedVecEnvV1  # noqa: PLC0415
 
         bare = functools.partial(_make_bare_v1, cfg.env_id, env_config, dict(cfg.env_kwargs))
-        return VecMonitor(BatchedVecEnvV1([bare] * n))
+        return _residual(cfg, env_config, VecMonitor(BatchedVecEnvV1([bare] * n)))
     fns: list[Callable[[], Any]] = [
         functools.partial(_make_env, cfg.env_id, env_config, dict(cfg.env_kwargs))
     ] * n
     if n == 1:
-        return VecMonitor(DummyVecEnv(fns))
+        return _residual(cfg, env_config, VecMonitor(DummyVecEnv(fns)))
     method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
     if method == "forkserver":
         mp.set_forkserver_preload(list(FORKSERVER_PRELOAD))
-    return VecMonitor(SubprocVecEnv(fns, start_method=method))
+    return _residual(cfg, env_config, VecMonitor(SubprocVecEnv(fns, start_method=method)))
+
+
+def _residual_spec(cfg: AgentConfig, env_config: AnyEnvConfig) -> ResidualSpec | None:
+    """The residual learner's spec (:mod:`agents.residual_v1`), or ``None``."""
+    return residual_from_config(
+        cfg.residual, env_config.horizon_years, cfg.algo, cfg.env_id, cfg.env_kwargs
+    )
+
+
+def _residual(cfg: AgentConfig, env_config: AnyEnvConfig, venv: Any) -> Any:
+    """``venv`` under the residual actions of ``cfg.residual``, if any."""
+    spec = _residual_spec(cfg, env_config)
+    return venv if spec is None else ResidualVecEnvV1(venv, spec)
 
 
 def _policy_kwargs(cfg: AgentConfig) -> dict[str, Any]:
@@ -292,6 +311,9 @@ def _model(plan: _Plan, venv: Any) -> tuple[Any, Any]:
         verbose=0,
         **cfg.algo_kwargs(),
     )
+    spec = _residual_spec(cfg, plan.env_config)
+    if spec is not None:  # the untrained policy plays the rule
+        set_follow_bias(model, spec)
     return model, venv
 
 
@@ -378,6 +400,9 @@ def train(
         model.set_random_seed(plan.settings.seed)
         venv.seed(plan.settings.seeds[0])  # worker w: seeds[0] + w = seed * STRIDE + w
         write_run_json(out / RUN_JSON, plan.saved, plan.settings, SEEDING, command)
+        residual = _residual_spec(plan.cfg, plan.env_config)
+        if residual is not None:  # beside model.zip / best_model.zip: load_policy reads it
+            residual.save(out)
         if plan.cfg.warm_start is not None and plan.checkpoint is None:  # fresh runs only
             warm_start(model, venv, eval_env, plan.cfg, out, plan.settings.seed)
         resumed_at = plan.checkpoint[0] if plan.checkpoint else 0

@@ -1,0 +1,72 @@
+# PPO as a residual learner on the horizon-aware condition rule, on the v1 surrogate env (issue 11).
+# Run: `track-env train --algo ppo --config residual_ppo_v1 --seed 0 --out results/agents/residual_v1_seed0`.
+# The learner decides *when* (and how deep), the rule *where* (agents/residual_v1.py;
+# ../shared/reference/RL.md, "macro-actions"): per half-year decision one of FOLLOW the rule,
+# SKIP its proposal, POSSESS now with its recipe, DEEP possession (lift + re-shim above 1.5 mm).
+# The observation is the flat v1 one plus the flag "the rule proposes a possession". The hindsight
+# study found the timing of possessions worth ≈ 8 % over the tuned rule on the training seeds;
+# this is the smallest action space in which a learner can win it, and the untrained policy, played
+# deterministically, is the rule itself (initial logits: FOLLOW 0.95), so PPO starts at the rule.
+# RL Zoo-style hyperparameters, one flat mapping; agents/config.py documents every key.
+algo: ppo                         # Discrete(4): nothing to mask (the v1 masks act on the composed action)
+env_id: TrackMaintenanceSurrogate-v1  # surrogate passes; judged on TrackMaintenanceFast-v1
+env_kwargs:
+  observation_mode: flat          # 57 values + the rule's flag: MlpPolicy
+env_config: v1
+env_config_overrides: {}
+policy: MlpPolicy
+vec_env: batched                  # 16 bare envs in this process, one surrogate call per round
+n_envs: 16
+n_timesteps: 2000000              # the aim; pass --timesteps for what a session affords
+device: cpu
+# Rollout and discount as maskable_ppo_v1 (its comments argue them): 64 whole episodes per update,
+# γ 0.995 per half-year, λ 0.98 (credit over ≈ 20 years: a possession skipped now shows in the
+# ride cost for years).
+n_steps: 240
+batch_size: 480
+n_epochs: 10
+gamma: 0.995
+gae_lambda: 0.98
+# No entropy bonus: exploration is the initial 5 % of departures from the rule, spread over the
+# three alternatives; a bonus would pull the policy toward uniform, i.e. toward a possession in
+# half of all decisions (each −2).
+ent_coef: 0.0
+# A small step and a tight clip, as for a warm start (bc_maskable_ppo_v1): the policy starts at the
+# rule's return, the critic starts untrained, and the first updates must not carry it far away
+# on the critic's noise.
+learning_rate: 1.0e-4
+clip_range: 0.1
+vf_coef: 0.5
+max_grad_norm: 0.5
+# Raw rewards (−cost × 1e-4): the −100 safety penalty reaches the critic unclipped.
+normalize:
+  norm_obs: true
+  norm_reward: false
+  clip_obs: 10.0
+policy_kwargs:
+  # 58 inputs; a small policy (one decision of four) and a wider critic (returns 0 … −100)
+  net_arch: {pi: [64, 64], vf: [256, 256]}
+  activation_fn: tanh
+eval_freq: 61440                  # every 16 updates; 16 held-out episodes (seeds 9000 + k)
+n_eval_episodes: 16
+n_eval_envs: 16
+checkpoint_freq: 61440
+log_freq: 3840
+residual:
+  rule: condition_horizon
+  # the horizon-aware condition rule as tuned on the physics (training seeds 0–19,
+  # agents/zoo/tuned_rules_v1.json, `condition_horizon`)
+  params:
+    trigger_ride_index: 0.5
+    trigger_deviation_mm: 8.0
+    trigger_chord_mm: 4.5
+    trigger_gap_mm: 8.0
+    trigger_unloading: 0.6
+    inspection_interval_years: null
+    work_deviation_mm: 4.0
+    work_gap_mm: 4.5
+    cooldown_years: 0.25
+    end_cutoff_years: 0.0
+    min_ride_years: 0.0
+  deep_work_deviation_mm: 1.5     # the schedule's recipe threshold: lift + re-shim nearly everything deviating
+  follow_probability: 0.95        # ≈ 3 departures per 60-decision episode at the start

@@ -1,0 +1,191 @@
+"""Residual learner on a condition rule (issue 11): composition, spec, env wrapper, policy, run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+import agents.train as train_module  # noqa: E402
+from agents.config import load_agent_config  # noqa: E402
+from agents.evaluate_v1 import EnvFactoryV1, run_episode_v1  # noqa: E402
+from agents.headroom import COST_TERMS  # noqa: E402
+from agents.obs_v1 import view_observation  # noqa: E402
+from agents.policy import load_agent, load_policy  # noqa: E402
+from agents.residual_v1 import (  # noqa: E402
+    DEEP,
+    FOLLOW,
+    POSSESS,
+    RESIDUAL_FILE,
+    SKIP,
+    ResidualPolicy,
+    ResidualSpec,
+    ResidualVecEnvV1,
+    compose,
+    follow_bias,
+    propose,
+    residual_from_config,
+    set_follow_bias,
+)
+from agents.rules_v1 import (  # noqa: E402
+    CAMPAIGN_NONE,
+    CAMPAIGN_POSSESSION,
+    SEG_GROUT,
+    SEG_LIFT_RESHIM,
+)
+from tests.test_rules_v1 import HORIZON, obs  # noqa: E402
+from track_env.physics.validation import ConfigError  # noqa: E402
+
+# a rule that possesses often within short episodes: deviation trigger 2 mm
+PARAMS = {"trigger_deviation_mm": 2.0, "inspection_interval_years": None, "cooldown_years": 0.5}
+SHORT = EnvFactoryV1(
+    "TrackMaintenanceFast-v1", horizon_years=2.0, overrides=(("settlement_threshold_mm", 3.0),)
+)
+
+
+def _spec(horizon=HORIZON, **kw):
+    return ResidualSpec(rule="condition", params=PARAMS, horizon_years=horizon, **kw)
+
+
+def _compose(o, choice, last=-np.inf):
+    spec = _spec(deep_work_deviation_mm=0.75)
+    rule = spec.build_rule()
+    view, _ = view_observation(o)
+    proposal, last = propose(rule, view, np.array([last]), None)
+    return proposal, *compose(rule, spec, view, proposal, last, np.array([choice]))
+
+
+def test_follow_is_the_rule_and_skip_is_nothing():
+    rough = obs(3.0, deviation=(3.0, 0.5, 0.5, 0.5))  # over the 2 mm trigger
+    proposal, actions, last = _compose(rough, FOLLOW)
+    assert proposal[0, 0] == CAMPAIGN_POSSESSION
+    np.testing.assert_array_equal(actions, proposal)
+    assert last[0] == pytest.approx(3.0)  # a possession taken starts the cooldown
+    _, actions, last = _compose(rough, SKIP, last=1.0)
+    assert not actions.any() and last[0] == 1.0  # a vetoed proposal does not
+
+
+def test_possess_and_deep_act_when_the_rule_waits():
+    calm = obs(3.0, deviation=(1.8, 1.0, 0.5, 0.5))  # under every trigger
+    proposal, actions, last = _compose(calm, POSSESS)
+    assert proposal[0, 0] == CAMPAIGN_NONE and actions[0, 0] == CAMPAIGN_POSSESSION
+    # the rule's recipe: lift + re-shim above 1.5 mm, grout the rest
+    assert list(actions[0, 1:]) == [SEG_LIFT_RESHIM, SEG_GROUT, SEG_GROUT, SEG_GROUT]
+    assert last[0] == pytest.approx(3.0)
+    _, deep, _ = _compose(calm, DEEP)  # the deep recipe: lift + re-shim above 0.75 mm
+    assert list(deep[0, 1:]) == [SEG_LIFT_RESHIM, SEG_LIFT_RESHIM, SEG_GROUT, SEG_GROUT]
+
+
+def test_bad_choices_and_specs_are_refused_naming_the_key():
+    with pytest.raises(ValueError, match="0 … 3"):
+        _compose(obs(1.0), 4)
+    with pytest.raises(ValueError, match="residual.rule"):
+        ResidualSpec(rule="schedule")
+    with pytest.raises(ValueError, match="residual.follow_probability"):
+        _spec(follow_probability=1.0)
+    with pytest.raises(ValueError, match="residual.deep_work_deviation_mm"):
+        _spec(deep_work_deviation_mm=-1.0)
+    with pytest.raises(ValueError, match="residual.params"):
+        ResidualSpec(rule="condition", params={"cooldown_years": -1.0})
+    with pytest.raises(ConfigError, match="residual"):
+        residual_from_config({"rule": "condition"}, 30.0, "maskable_ppo", SHORT.env_id, {})
+    with pytest.raises(ConfigError, match="residual"):
+        residual_from_config({"depth": 1}, 30.0, "ppo", SHORT.env_id, {"observation_mode": "flat"})
+
+
+def test_follow_bias_gives_the_follow_probability():
+    logits = follow_bias(_spec(follow_probability=0.9))
+    p = np.exp(logits) / np.exp(logits).sum()
+    assert p[FOLLOW] == pytest.approx(0.9) and p[1:] == pytest.approx([1 / 30] * 3)
+
+
+def _residual_venv(spec):
+    from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: PLC0415
+
+    return ResidualVecEnvV1(DummyVecEnv([lambda: SHORT("flat")]), spec)
+
+
+def _rule_cost(seed):
+    rec = run_episode_v1("rule", _spec(2.0).build_rule(), seed, SHORT)
+    return rec["total_cost"], rec["possessions"]
+
+
+@pytest.mark.slow
+def test_residual_env_following_replays_the_rule_episode():
+    venv = _residual_venv(_spec(2.0))
+    assert venv.observation_space.shape[0] == SHORT("flat").observation_space.shape[0] + 1
+    venv.seed(7)
+    o = venv.reset()
+    total, done, flags = 0.0, False, []
+    while not done:
+        flags.append(o[0, -1])
+        o, _, dones, infos = venv.step(np.array([FOLLOW]))
+        # the info's cost terms: the VecEnv's float32 rewards would round the sum
+        total += sum(float(infos[0][k]) for k in COST_TERMS)
+        done = bool(dones[0])
+    assert infos[0]["terminal_observation"].shape == venv.observation_space.shape
+    cost, possessions = _rule_cost(7)
+    assert total == pytest.approx(cost, rel=1e-9)
+    assert sum(flags) >= possessions >= 1  # the flag shows the rule's proposals
+
+
+@pytest.mark.slow
+def test_untrained_residual_model_plays_the_rule_through_evaluate(tmp_path: Path):
+    from stable_baselines3 import PPO  # noqa: PLC0415
+
+    spec = _spec(2.0)
+    model = PPO("MlpPolicy", _residual_venv(spec), n_steps=8, batch_size=8, seed=0)
+    set_follow_bias(model, spec)
+    model.save(tmp_path / "model.zip")
+    spec.save(tmp_path)
+    policy = load_policy(tmp_path / "model.zip", vecnormalize=None)
+    assert isinstance(policy, ResidualPolicy)
+    rec = run_episode_v1("residual", str(tmp_path / "model.zip"), 7, SHORT)
+    assert rec["total_cost"] == pytest.approx(_rule_cost(7)[0], rel=1e-9)
+
+
+def _config(tmp_path: Path) -> Path:
+    cfg = {
+        "algo": "ppo",
+        "env_id": "TrackMaintenanceSurrogate-v1",
+        "env_config": "v1",
+        "env_kwargs": {"observation_mode": "flat"},
+        "env_config_overrides": {"horizon_years": 2.0, "settlement_threshold_mm": 3.0},
+        "vec_env": "batched",
+        "n_timesteps": 16,
+        "n_envs": 4,
+        "n_steps": 4,
+        "batch_size": 16,
+        "n_epochs": 1,
+        "normalize": {"norm_obs": True, "norm_reward": False},
+        "eval_freq": 0,
+        "checkpoint_freq": 0,
+        "log_freq": 0,
+        "residual": {"rule": "condition", "params": PARAMS, "follow_probability": 0.9},
+    }
+    path = tmp_path / "residual.yaml"
+    path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    return path
+
+
+@pytest.mark.slow
+def test_training_run_writes_the_spec_and_loads_as_a_residual_policy(tmp_path: Path):
+    out = train_module.train(_config(tmp_path), seed=1, out_dir=tmp_path / "run")
+    spec = json.loads((out / RESIDUAL_FILE).read_text())
+    assert spec["rule"] == "condition" and spec["horizon_years"] == 2.0
+    policy = load_agent(out)
+    assert isinstance(policy, ResidualPolicy) and policy.spec.follow_probability == 0.9
+    action, state = policy.predict(SHORT("flat").reset(seed=3)[0])
+    assert action.shape == (1 + 8,) and state.shape == (1,)
+
+
+def test_shipped_residual_config_is_valid():
+    cfg = load_agent_config("residual_ppo_v1")
+    assert cfg.algo == "ppo" and cfg.residual["rule"] == "condition_horizon"
+    spec = residual_from_config(cfg.residual, 30.0, cfg.algo, cfg.env_id, cfg.env_kwargs)
+    assert spec.build_rule().end_cutoff_years >= 0.0
