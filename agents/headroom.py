@@ -161,7 +161,8 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
     Returns:
         ``label``, ``family``, ``kind``, ``params``, ``seed``, ``env`` (:meth:`EnvSpecV1.key`),
         ``total_cost`` (sum of the :data:`COST_TERMS`), ``costs`` (every ``cost_*`` key),
-        ``return``, ``steps``, ``years`` (elapsed at the end), ``possessions``, ``inspections``,
+        ``return``, ``steps``, ``years`` (elapsed at the end), ``possessions`` (and
+        ``possession_epochs``: the decision indices they were taken at), ``inspections``,
         ``safety_end`` (ended before the horizon by the safety limit), ``wall_s``; on a
         plug-in pass model (the surrogate) also ``pass_model`` (its surrogate / fallback
         counts).
@@ -173,16 +174,18 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
     obs, info = env.reset(seed=int(seed))
     state, start = None, np.ones(1, dtype=bool)
     costs: dict[str, float] = {}
-    total_return, steps, possessions, inspections = 0.0, 0, 0, 0
+    total_return, steps, inspections = 0.0, 0, 0
+    possession_epochs: list[int] = []
     terminated = truncated = False
     while not (terminated or truncated):
         action, state = rule.predict(obs, state, start, action_masks=base.action_masks())
         start = np.zeros(1, dtype=bool)
+        if action[0] == CAMPAIGN_POSSESSION:
+            possession_epochs.append(steps)
+        inspections += int(action[0] == CAMPAIGN_INSPECT)
         obs, reward, terminated, truncated, info = env.step(action)
         total_return += float(reward)
         steps += 1
-        possessions += int(action[0] == CAMPAIGN_POSSESSION)
-        inspections += int(action[0] == CAMPAIGN_INSPECT)
         for key, value in info.items():
             if key.startswith("cost_") and np.isscalar(value):
                 costs[key] = costs.get(key, 0.0) + float(value)
@@ -201,7 +204,8 @@ def run_episode(plan: Plan, seed: int, env_spec: EnvSpecV1) -> dict[str, Any]:
         "return": total_return,
         "steps": steps,
         "years": years,
-        "possessions": possessions,
+        "possessions": len(possession_epochs),
+        "possession_epochs": possession_epochs,
         "inspections": inspections,
         "safety_end": bool(costs.get("cost_safety", 0.0) > 0.0),
         "wall_s": time.perf_counter() - t0,

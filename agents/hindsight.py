@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.headroom import COST_TERMS, EnvSpecV1
+from agents.headroom import COST_TERMS, EnvSpecV1, Plan, run_episode
 from agents.obs_v1 import apply_masks_v1, view_observation
-from agents.rules_v1 import CAMPAIGN_POSSESSION, make_rule_v1, possession_action
+from agents.rules_v1 import CAMPAIGN_POSSESSION, possession_action
 
 __all__ = ["SHIFTS", "TimedEpisode", "hindsight_search", "rule_epochs"]
 
@@ -100,14 +100,23 @@ class TimedEpisode:
         )
         return apply_masks_v1(action, env.action_masks()[None, :])[0]
 
-    def run(self, plan: frozenset[int], base: _Run | None = None) -> _Run:
-        """The episode of ``plan``, resumed from ``base``'s snapshot at the first changed epoch."""
+    def run(self, plan: frozenset[int], base: _Run | None = None, *, fresh: bool = False) -> _Run:
+        """The episode of ``plan``, resumed from ``base``'s snapshot at the first changed epoch.
+
+        ``fresh``: on a new ``reset(seed)`` env instead, without snapshots and not counted in
+        the search's budget (the cost a plan is reported with: a resumed copy agrees only to
+        ~1e-11, its arrays' summation order changed).
+        """
         start = 0
-        if base is not None:
+        if base is not None and not fresh:
             changed = plan.symmetric_difference(base.plan)
             start = min(min(changed, default=len(base.snapshots)), len(base.snapshots) - 1)
         out = _Run(plan)
-        if start > 0:
+        cost = 0.0
+        if fresh:
+            env = self.env_spec.make().unwrapped
+            obs, _ = env.reset(seed=self.seed)
+        elif start > 0:
             out.snapshots = base.snapshots[:start]
             out.cost_before = base.cost_before[:start]
             out.possessions = [k for k in base.possessions if k < start]
@@ -115,11 +124,11 @@ class TimedEpisode:
             cost = base.cost_before[start]
         else:
             env, obs = copy.deepcopy(self._root)
-            cost = 0.0
         k, done = start, False
         while not done:
-            out.snapshots.append(copy.deepcopy((env, obs)))
-            out.cost_before.append(cost)
+            if not fresh:
+                out.snapshots.append(copy.deepcopy((env, obs)))
+                out.cost_before.append(cost)
             action = self._action(env, obs, k in plan)
             if action[0] == CAMPAIGN_POSSESSION:
                 out.possessions.append(k)
@@ -128,41 +137,23 @@ class TimedEpisode:
             out.safety_end |= bool(info.get("cost_safety", 0.0) > 0.0)
             done = terminated or truncated
             k += 1
-        self.episodes_run += 1
-        self.epochs_run += k - start
         out.cost = cost
+        if fresh:
+            env.close()
+        else:
+            self.episodes_run += 1
+            self.epochs_run += k - start
         return out
 
     def fresh_cost(self, plan: frozenset[int]) -> float:
         """The plan's cost on a fresh ``reset(seed)`` episode (no snapshot)."""
-        env = self.env_spec.make().unwrapped
-        obs, _ = env.reset(seed=self.seed)
-        cost, k, done = 0.0, 0, False
-        while not done:
-            obs, _, terminated, truncated, info = env.step(self._action(env, obs, k in plan))
-            cost += _step_cost(info)
-            done, k = terminated or truncated, k + 1
-        env.close()
-        return cost
+        return self.run(plan, fresh=True).cost
 
 
 def rule_epochs(env_spec: EnvSpecV1, seed: int, params: dict[str, Any]) -> tuple[list[int], float]:
     """The epochs at which the condition rule with ``params`` possesses, and its episode cost."""
-    env = env_spec.make().unwrapped
-    rule = make_rule_v1("condition", horizon_years=env.env_config.horizon_years, **params)
-    obs, _ = env.reset(seed=int(seed))
-    state, start = None, np.ones(1, dtype=bool)
-    epochs, cost, k, done = [], 0.0, 0, False
-    while not done:
-        action, state = rule.predict(obs, state, start, action_masks=env.action_masks())
-        start = np.zeros(1, dtype=bool)
-        if action[0] == CAMPAIGN_POSSESSION:
-            epochs.append(k)
-        obs, _, terminated, truncated, info = env.step(action)
-        cost += _step_cost(info)
-        done, k = terminated or truncated, k + 1
-    env.close()
-    return epochs, cost
+    record = run_episode(Plan("condition", "condition", params), seed, env_spec)
+    return record["possession_epochs"], record["total_cost"]
 
 
 def _neighbours(plan: frozenset[int], n_epochs: int, add_every: int) -> Iterator[frozenset[int]]:
