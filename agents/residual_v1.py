@@ -5,29 +5,36 @@ builds: macro-actions, where the learner decides when (and how deep) and a rule 
 The v1 action (``MultiDiscrete([3] + [5] * n)``) makes a learner discover, head by head, what
 the tuned rule already knows (which segments to lift, re-shim or grout); the hindsight study
 (:mod:`agents.hindsight`) found that the *timing* of the possessions is what is worth most. So
-the learner here chooses one of four residual actions per decision:
+the learner here makes one residual choice per decision, from one of two heads of a
+``MultiDiscrete([3, 3])`` action, picked by what the rule proposes (the other head is masked to
+its first choice, so it adds nothing to the log-probability):
 
-* ``FOLLOW`` (0): what the rule does (nothing, or a possession with its recipe);
-* ``SKIP`` (1): nothing, whatever the rule proposes (a veto);
-* ``POSSESS`` (2): a possession now with the rule's recipe (:func:`possession_action`), even
-  when the rule would wait;
-* ``DEEP`` (3): a possession now with a deeper recipe (lift + re-shim every segment whose
-  measured deviation exceeds ``deep_work_deviation_mm`` instead of the rule's threshold).
+* where the rule proposes a possession: ``FOLLOW`` (0, the possession with its recipe),
+  ``SKIP`` (1, nothing: a veto; the trigger usually fires again at the next decision, so a
+  skip is also a delay), ``DEEP`` (2, the possession with a deeper recipe);
+* where it does not: ``FOLLOW`` (0, what the rule does: nothing, or its inspection),
+  ``POSSESS`` (1, a possession now with the rule's recipe, :func:`possession_action`),
+  ``DEEP`` (2, one with the deeper recipe).
 
-The policy observes the flat v1 observation plus one flag: whether the rule proposes a
-possession now. The rule's one state (the years of the last possession, for its cooldown)
-follows the *effective* actions, so a vetoed proposal does not start a cooldown and a forced
-possession does. The policy's initial logits favour ``FOLLOW`` (``follow_probability``), so
-the untrained policy, played deterministically, *is* the rule, and PPO's exploration samples
-departures from it where the rule is weakest (residual policy learning: Silver et al. 2018,
-Johannink et al. 2019).
+The deeper recipe lifts and re-shims every segment whose measured deviation exceeds
+``deep_work_deviation_mm`` instead of the rule's threshold. The policy observes the flat v1
+observation plus one flag: whether the rule proposes a possession now. The rule's one state
+(the years of the last possession, for its cooldown) follows the *effective* actions, so a
+vetoed proposal does not start a cooldown and a forced possession does.
+
+The initial logits of each head are the logarithms of ``proposal_probabilities`` and
+``idle_probabilities``, with ``FOLLOW`` the most likely in both: the untrained policy, played
+deterministically, *is* the rule, and PPO's exploration samples departures from it, often
+where a departure is cheap to try and plausible (a skip at a proposal: 20 % by default) and
+rarely where it costs a possession (1 % an idle decision). Residual policy learning (Silver et
+al. 2018, Johannink et al. 2019) with the masks of sb3-contrib's MaskablePPO.
 
 * :class:`ResidualSpec` — the rule, its parameters and the two residual settings; written as
   ``residual.json`` beside a trained model (:data:`RESIDUAL_FILE`), which
   :func:`agents.policy.load_policy` reads to wrap the model in :class:`ResidualPolicy`.
 * :class:`ResidualVecEnvV1` — an SB3 ``VecEnvWrapper`` of a v1 ``VecEnv`` (flat observations):
-  ``Discrete(4)`` actions, observations with the flag appended; the inner env's action masks
-  are applied to the composed action.
+  the two-head actions and their masks (``env_method("action_masks")``), observations with the
+  flag appended; the inner env's action masks are applied to the composed v1 action.
 * :class:`ResidualPolicy` — a trained model as a v1 policy (SB3's ``predict``, raw v1
   observations in, v1 actions out) for :mod:`agents.evaluate_v1`.
 """
@@ -58,7 +65,8 @@ from agents.rules_v1 import (
 __all__ = [
     "DEEP",
     "FOLLOW",
-    "N_RESIDUAL_ACTIONS",
+    "ACTION_NVEC",
+    "N_CHOICES",
     "POSSESS",
     "RESIDUAL_FILE",
     "SKIP",
@@ -67,11 +75,15 @@ __all__ = [
     "ResidualVecEnvV1",
     "compose",
     "follow_bias",
+    "head_masks",
     "propose",
 ]
 
-FOLLOW, SKIP, POSSESS, DEEP = 0, 1, 2, 3
-N_RESIDUAL_ACTIONS = 4
+FOLLOW, DEEP = 0, 2  # both heads
+SKIP = 1  # the head used where the rule proposes a possession
+POSSESS = 1  # the head used where it does not
+N_CHOICES = 3
+ACTION_NVEC = (N_CHOICES, N_CHOICES)
 RESIDUAL_FILE = "residual.json"
 """The spec's file beside a trained residual model (``model.zip``, ``best_model.zip``)."""
 
@@ -87,20 +99,23 @@ class ResidualSpec:
             years of the last possession, which the residual env keeps).
         params: the rule's parameters (``horizon_years`` comes from ``horizon_years``).
         horizon_years: the env's horizon [year].
-        deep_work_deviation_mm: the ``DEEP`` action's lift + re-shim threshold [mm].
-        follow_probability: the untrained policy's probability of ``FOLLOW`` (the rest spread
-            evenly over the other three actions).
+        deep_work_deviation_mm: the ``DEEP`` choices' lift + re-shim threshold [mm].
+        proposal_probabilities: the untrained policy's ``FOLLOW``, ``SKIP``, ``DEEP``
+            probabilities where the rule proposes a possession.
+        idle_probabilities: its ``FOLLOW``, ``POSSESS``, ``DEEP`` probabilities elsewhere.
 
     Raises:
         ValueError: naming the key, for an unknown or non-condition rule, a bad parameter, a
-            threshold < 0 or a probability outside (0.25, 1).
+            threshold < 0, or probabilities that are not three positive numbers summing to 1
+            with ``FOLLOW`` the largest.
     """
 
     rule: str = "condition_horizon"
     params: Mapping[str, Any] = field(default_factory=dict)
     horizon_years: float = 30.0
     deep_work_deviation_mm: float = 1.5
-    follow_probability: float = 0.95
+    proposal_probabilities: tuple[float, float, float] = (0.75, 0.2, 0.05)
+    idle_probabilities: tuple[float, float, float] = (0.99, 0.005, 0.005)
 
     def __post_init__(self) -> None:
         if self.rule not in _CONDITION_RULES:
@@ -115,9 +130,21 @@ class ResidualSpec:
         d = self.deep_work_deviation_mm
         if not (isinstance(d, int | float) and math.isfinite(d) and d >= 0):
             raise ValueError(f"residual.deep_work_deviation_mm = {d!r}: must be a number ≥ 0")
-        p = self.follow_probability
-        if not (isinstance(p, int | float) and 0.25 < p < 1.0):
-            raise ValueError(f"residual.follow_probability = {p!r}: must be in (0.25, 1)")
+        for key in ("proposal_probabilities", "idle_probabilities"):
+            p = getattr(self, key)
+            ok = (
+                isinstance(p, tuple | list)
+                and len(p) == N_CHOICES
+                and all(isinstance(x, int | float) and 0 < x < 1 for x in p)
+                and math.isclose(sum(p), 1.0, abs_tol=1e-6)
+                and p[FOLLOW] == max(p)
+            )
+            if not ok:
+                raise ValueError(
+                    f"residual.{key} = {p!r}: must be 3 numbers in (0, 1) summing to 1, the "
+                    "first (follow the rule) the largest"
+                )
+            object.__setattr__(self, key, tuple(float(x) for x in p))
         try:
             self.build_rule()
         except (TypeError, ValueError) as err:
@@ -136,13 +163,14 @@ class ResidualSpec:
             "params": dict(self.params),
             "horizon_years": self.horizon_years,
             "deep_work_deviation_mm": self.deep_work_deviation_mm,
-            "follow_probability": self.follow_probability,
+            "proposal_probabilities": list(self.proposal_probabilities),
+            "idle_probabilities": list(self.idle_probabilities),
         }
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ResidualSpec:
         """The spec of :meth:`to_json` (or of a config's ``residual`` block plus the horizon)."""
-        known = {"rule", "params", "horizon_years", "deep_work_deviation_mm", "follow_probability"}
+        known = {"rule", "params", "horizon_years", *_BLOCK_KEYS[3:]}
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"residual: unknown keys {sorted(unknown)}; allowed {sorted(known)}")
@@ -156,12 +184,17 @@ class ResidualSpec:
 
 
 def follow_bias(spec: ResidualSpec) -> np.ndarray:
-    """Initial action logits: softmax gives ``FOLLOW`` ``follow_probability``, the rest even."""
-    p = spec.follow_probability
-    other = (1.0 - p) / (N_RESIDUAL_ACTIONS - 1)
-    logits = np.zeros(N_RESIDUAL_ACTIONS)
-    logits[FOLLOW] = math.log(p / other)
-    return logits
+    """Initial logits of both heads ``(6,)``: each head's softmax is its probabilities."""
+    return np.log(np.concatenate([spec.proposal_probabilities, spec.idle_probabilities]))
+
+
+def head_masks(proposal: np.ndarray) -> np.ndarray:
+    """``(B, 6)`` masks: the head that applies open, the other held at its first choice."""
+    proposed = proposal[:, 0] == CAMPAIGN_POSSESSION
+    masks = np.ones((len(proposal), 2 * N_CHOICES), dtype=bool)
+    masks[proposed, N_CHOICES + 1 :] = False
+    masks[~proposed, 1:N_CHOICES] = False
+    return masks
 
 
 def propose(
@@ -196,7 +229,7 @@ def compose(
         obs: the observation the proposal was made on.
         proposal: ``(B, 1 + n)`` the rule's actions (:func:`propose`).
         last: ``(B,)`` years of the last possession before this decision.
-        choice: ``(B,)`` residual actions (``FOLLOW`` … ``DEEP``).
+        choice: ``(B, 2)`` residual actions (the head of the rule's proposal applies).
         masks: the env's action masks (one row per entry), or ``None``.
 
     Returns:
@@ -204,18 +237,21 @@ def compose(
         effective action is a possession.
 
     Raises:
-        ValueError: a choice outside ``0 … 3``.
+        ValueError: a choice outside ``0 … 2``.
     """
-    choice = np.asarray(choice, dtype=np.int64).reshape(obs.batch)
-    if choice.size and (choice.min() < 0 or choice.max() >= N_RESIDUAL_ACTIONS):
-        raise ValueError(f"residual actions {choice.tolist()}: must be in 0 … 3")
+    choice = np.asarray(choice, dtype=np.int64).reshape(obs.batch, 2)
+    if choice.size and (choice.min() < 0 or choice.max() >= N_CHOICES):
+        raise ValueError(f"residual actions {choice.tolist()}: must be in 0 … 2")
+    proposed = proposal[:, 0] == CAMPAIGN_POSSESSION
+    chosen = np.where(proposed, choice[:, 0], choice[:, 1])
     everywhere = np.ones(obs.batch, dtype=bool)
     now = possession_action(obs, everywhere, rule.work_deviation_mm, rule.work_gap_mm)
     deep = possession_action(obs, everywhere, spec.deep_work_deviation_mm, rule.work_gap_mm)
     actions = np.array(proposal, dtype=np.int64, copy=True)
-    actions[choice == SKIP] = CAMPAIGN_NONE  # campaign and segment choices all 0
-    actions[choice == POSSESS] = now[choice == POSSESS]
-    actions[choice == DEEP] = deep[choice == DEEP]
+    actions[proposed & (chosen == SKIP)] = CAMPAIGN_NONE  # campaign and segments all 0
+    forced = ~proposed & (chosen == POSSESS)
+    actions[forced] = now[forced]
+    actions[chosen == DEEP] = deep[chosen == DEEP]
     if masks is not None:
         actions = apply_masks_v1(actions, masks)
     years = obs.elapsed_fraction * rule.horizon_years
@@ -233,9 +269,10 @@ class ResidualVecEnvV1(VecEnvWrapper):
     """Residual actions on a v1 ``VecEnv`` with flat observations (module docstring).
 
     The observation space is the inner one with one more entry in [0, 1]; the action space
-    ``Discrete(4)``. An episode's terminal observation (``infos[i]["terminal_observation"]``,
-    which PPO bootstraps a *truncated* episode from) gets a 0 flag: the rule's proposal there
-    is never acted on.
+    ``MultiDiscrete([3, 3])``, with :func:`head_masks` as ``env_method("action_masks")``
+    (what MaskablePPO asks for). An episode's terminal observation
+    (``infos[i]["terminal_observation"]``, which PPO bootstraps a *truncated* episode from)
+    gets a 0 flag: the rule's proposal there is never acted on.
 
     Args:
         venv: the v1 ``VecEnv`` (e.g. ``VecMonitor(BatchedVecEnvV1(...))``).
@@ -262,7 +299,7 @@ class ResidualVecEnvV1(VecEnvWrapper):
             dtype=inner.dtype,
         )
         super().__init__(
-            venv, observation_space=space, action_space=spaces.Discrete(N_RESIDUAL_ACTIONS)
+            venv, observation_space=space, action_space=spaces.MultiDiscrete(list(ACTION_NVEC))
         )
         self.spec = spec
         self.rule = spec.build_rule()
@@ -274,6 +311,15 @@ class ResidualVecEnvV1(VecEnvWrapper):
         self._view, _ = view_observation(raw)
         self._proposal, self._last = propose(self.rule, self._view, self._last, starts)
         return _augment(np.asarray(raw), self._proposal)
+
+    def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any):
+        """The residual heads' masks for ``"action_masks"``; anything else: the inner env's."""
+        if method_name != "action_masks":
+            return self.venv.env_method(method_name, *args, indices=indices, **kwargs)
+        if self._proposal is None:
+            raise RuntimeError("residual env: reset() before action_masks()")
+        masks = head_masks(self._proposal)
+        return [masks[i] for i in self._get_indices(indices)]
 
     def reset(self) -> np.ndarray:  # noqa: D102
         return self._observe(self.venv.reset(), np.ones(self.num_envs, dtype=bool))
@@ -341,7 +387,7 @@ class ResidualPolicy:
         last = np.full(obs.batch, -np.inf) if state is None else state
         proposal, last = propose(self.rule, obs, last, episode_start)
         choice, _ = self.saved.predict(
-            _augment(flat, proposal), deterministic=deterministic, action_masks=None
+            _augment(flat, proposal), deterministic=deterministic, action_masks=head_masks(proposal)
         )
         masks = None
         if action_masks is not None:
@@ -350,7 +396,14 @@ class ResidualPolicy:
         return (actions if batched else actions[0]), last
 
 
-_BLOCK_KEYS = ("rule", "params", "tuned", "deep_work_deviation_mm", "follow_probability")
+_BLOCK_KEYS = (
+    "rule",
+    "params",
+    "tuned",
+    "deep_work_deviation_mm",
+    "proposal_probabilities",
+    "idle_probabilities",
+)
 
 
 def residual_from_config(
@@ -359,21 +412,22 @@ def residual_from_config(
     """The spec of an agent config's ``residual`` block (``None``: not a residual learner).
 
     The block: ``rule`` (default ``condition_horizon``), its ``params`` or ``tuned`` (a
-    tuned-rules JSON holding the rule), ``deep_work_deviation_mm``, ``follow_probability``.
+    tuned-rules JSON holding the rule), and :class:`ResidualSpec`'s ``deep_work_deviation_mm``,
+    ``proposal_probabilities``, ``idle_probabilities``.
 
     Raises:
         ConfigError: naming ``residual.KEY``: an unknown key, a bad value, a missing tuned
             file or rule, or a config the residual learner cannot serve (an algorithm other
-            than ``ppo``, whose policy would be given the inner env's masks; a v0 id; the
-            ``dict`` observation).
+            than ``maskable_ppo``, which the two heads' masks need; a v0 id; the ``dict``
+            observation).
     """
     from track_env.physics.validation import ConfigError  # noqa: PLC0415
     from track_env.registration import ENV_IDS_V1  # noqa: PLC0415
 
     if data is None:
         return None
-    if algo != "ppo":
-        raise ConfigError("residual", data, f"null for algo {algo!r} (ppo: Discrete(4) actions)")
+    if algo != "maskable_ppo":
+        raise ConfigError("residual", data, f"null for algo {algo!r} (maskable_ppo only)")
     if env_id not in ENV_IDS_V1:
         raise ConfigError("residual", data, f"null for env_id {env_id} (v1 ids only)")
     if env_kwargs.get("observation_mode", "dict") != "flat":

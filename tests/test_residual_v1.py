@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 pytest.importorskip("stable_baselines3")
+pytest.importorskip("sb3_contrib")
 
 import agents.train as train_module  # noqa: E402
 from agents.config import load_agent_config  # noqa: E402
@@ -28,6 +29,7 @@ from agents.residual_v1 import (  # noqa: E402
     ResidualVecEnvV1,
     compose,
     follow_bias,
+    head_masks,
     propose,
     residual_from_config,
     set_follow_bias,
@@ -53,11 +55,12 @@ def _spec(horizon=HORIZON, **kw):
 
 
 def _compose(o, choice, last=-np.inf):
+    """One decision with the same choice on both heads (only the applying one counts)."""
     spec = _spec(deep_work_deviation_mm=0.75)
     rule = spec.build_rule()
     view, _ = view_observation(o)
     proposal, last = propose(rule, view, np.array([last]), None)
-    return proposal, *compose(rule, spec, view, proposal, last, np.array([choice]))
+    return proposal, *compose(rule, spec, view, proposal, last, np.array([[choice, choice]]))
 
 
 def test_follow_is_the_rule_and_skip_is_nothing():
@@ -82,26 +85,35 @@ def test_possess_and_deep_act_when_the_rule_waits():
 
 
 def test_bad_choices_and_specs_are_refused_naming_the_key():
-    with pytest.raises(ValueError, match="0 … 3"):
-        _compose(obs(1.0), 4)
+    with pytest.raises(ValueError, match="0 … 2"):
+        _compose(obs(1.0), 3)
     with pytest.raises(ValueError, match="residual.rule"):
         ResidualSpec(rule="schedule")
-    with pytest.raises(ValueError, match="residual.follow_probability"):
-        _spec(follow_probability=1.0)
+    with pytest.raises(ValueError, match="residual.idle_probabilities"):
+        _spec(idle_probabilities=(0.5, 0.6, 0.1))
+    with pytest.raises(ValueError, match="residual.proposal_probabilities"):
+        _spec(proposal_probabilities=(0.2, 0.75, 0.05))  # the untrained policy would not follow
     with pytest.raises(ValueError, match="residual.deep_work_deviation_mm"):
         _spec(deep_work_deviation_mm=-1.0)
     with pytest.raises(ValueError, match="residual.params"):
         ResidualSpec(rule="condition", params={"cooldown_years": -1.0})
     with pytest.raises(ConfigError, match="residual"):
-        residual_from_config({"rule": "condition"}, 30.0, "maskable_ppo", SHORT.env_id, {})
+        residual_from_config({"rule": "condition"}, 30.0, "ppo", SHORT.env_id, {})
     with pytest.raises(ConfigError, match="residual"):
-        residual_from_config({"depth": 1}, 30.0, "ppo", SHORT.env_id, {"observation_mode": "flat"})
+        flat = {"observation_mode": "flat"}
+        residual_from_config({"depth": 1}, 30.0, "maskable_ppo", SHORT.env_id, flat)
 
 
-def test_follow_bias_gives_the_follow_probability():
-    logits = follow_bias(_spec(follow_probability=0.9))
-    p = np.exp(logits) / np.exp(logits).sum()
-    assert p[FOLLOW] == pytest.approx(0.9) and p[1:] == pytest.approx([1 / 30] * 3)
+def test_follow_bias_gives_each_head_its_probabilities():
+    logits = follow_bias(_spec(proposal_probabilities=(0.7, 0.2, 0.1)))
+    for head, want in ((logits[:3], [0.7, 0.2, 0.1]), (logits[3:], [0.99, 0.005, 0.005])):
+        assert np.exp(head) / np.exp(head).sum() == pytest.approx(want)
+
+
+def test_head_masks_open_the_head_of_the_proposal():
+    proposal = np.array([[CAMPAIGN_POSSESSION, 1], [CAMPAIGN_NONE, 0]])
+    masks = head_masks(proposal)
+    assert masks.tolist() == [[1, 1, 1, 1, 0, 0], [1, 0, 0, 1, 1, 1]]
 
 
 def _residual_venv(spec):
@@ -124,7 +136,8 @@ def test_residual_env_following_replays_the_rule_episode():
     total, done, flags = 0.0, False, []
     while not done:
         flags.append(o[0, -1])
-        o, _, dones, infos = venv.step(np.array([FOLLOW]))
+        assert venv.env_method("action_masks")[0].shape == (6,)
+        o, _, dones, infos = venv.step(np.array([[FOLLOW, FOLLOW]]))
         # the info's cost terms: the VecEnv's float32 rewards would round the sum
         total += sum(float(infos[0][k]) for k in COST_TERMS)
         done = bool(dones[0])
@@ -136,10 +149,10 @@ def test_residual_env_following_replays_the_rule_episode():
 
 @pytest.mark.slow
 def test_untrained_residual_model_plays_the_rule_through_evaluate(tmp_path: Path):
-    from stable_baselines3 import PPO  # noqa: PLC0415
+    from sb3_contrib import MaskablePPO  # noqa: PLC0415
 
     spec = _spec(2.0)
-    model = PPO("MlpPolicy", _residual_venv(spec), n_steps=8, batch_size=8, seed=0)
+    model = MaskablePPO("MlpPolicy", _residual_venv(spec), n_steps=8, batch_size=8, seed=0)
     set_follow_bias(model, spec)
     model.save(tmp_path / "model.zip")
     spec.save(tmp_path)
@@ -151,7 +164,7 @@ def test_untrained_residual_model_plays_the_rule_through_evaluate(tmp_path: Path
 
 def _config(tmp_path: Path) -> Path:
     cfg = {
-        "algo": "ppo",
+        "algo": "maskable_ppo",
         "env_id": "TrackMaintenanceSurrogate-v1",
         "env_config": "v1",
         "env_kwargs": {"observation_mode": "flat"},
@@ -166,7 +179,11 @@ def _config(tmp_path: Path) -> Path:
         "eval_freq": 0,
         "checkpoint_freq": 0,
         "log_freq": 0,
-        "residual": {"rule": "condition", "params": PARAMS, "follow_probability": 0.9},
+        "residual": {
+            "rule": "condition",
+            "params": PARAMS,
+            "idle_probabilities": [0.9, 0.05, 0.05],
+        },
     }
     path = tmp_path / "residual.yaml"
     path.write_text(yaml.safe_dump(cfg), encoding="utf-8")
@@ -179,13 +196,13 @@ def test_training_run_writes_the_spec_and_loads_as_a_residual_policy(tmp_path: P
     spec = json.loads((out / RESIDUAL_FILE).read_text())
     assert spec["rule"] == "condition" and spec["horizon_years"] == 2.0
     policy = load_agent(out)
-    assert isinstance(policy, ResidualPolicy) and policy.spec.follow_probability == 0.9
+    assert isinstance(policy, ResidualPolicy) and policy.spec.idle_probabilities[0] == 0.9
     action, state = policy.predict(SHORT("flat").reset(seed=3)[0])
     assert action.shape == (1 + 8,) and state.shape == (1,)
 
 
 def test_shipped_residual_config_is_valid():
     cfg = load_agent_config("residual_ppo_v1")
-    assert cfg.algo == "ppo" and cfg.residual["rule"] == "condition_horizon"
+    assert cfg.algo == "maskable_ppo" and cfg.residual["rule"] == "condition_horizon"
     spec = residual_from_config(cfg.residual, 30.0, cfg.algo, cfg.env_id, cfg.env_kwargs)
     assert spec.build_rule().end_cutoff_years >= 0.0

@@ -1,14 +1,16 @@
 # PPO as a residual learner on the horizon-aware condition rule, on the v1 surrogate env (issue 11).
-# Run: `track-env train --algo ppo --config residual_ppo_v1 --seed 0 --out results/agents/residual_v1_seed0`.
+# Run: `track-env train --algo maskable_ppo --config residual_ppo_v1 --seed 0 --out results/agents/residual_v1_seed0`.
 # The learner decides *when* (and how deep), the rule *where* (agents/residual_v1.py;
-# ../shared/reference/RL.md, "macro-actions"): per half-year decision one of FOLLOW the rule,
-# SKIP its proposal, POSSESS now with its recipe, DEEP possession (lift + re-shim above 1.5 mm).
-# The observation is the flat v1 one plus the flag "the rule proposes a possession". The hindsight
-# study found the timing of possessions worth ≈ 8 % over the tuned rule on the training seeds;
-# this is the smallest action space in which a learner can win it, and the untrained policy, played
-# deterministically, is the rule itself (initial logits: FOLLOW 0.95), so PPO starts at the rule.
+# ../shared/reference/RL.md, "macro-actions"). Per half-year decision, where the rule proposes a
+# possession: FOLLOW it, SKIP it (a veto, or a delay: the trigger fires again), DEEP (lift +
+# re-shim above 1.5 mm); where it does not: FOLLOW (nothing), POSSESS now with its recipe, DEEP.
+# MultiDiscrete([3, 3]): the head that applies is open, the other masked. The observation is the
+# flat v1 one plus the flag "the rule proposes a possession". The hindsight study found the timing
+# of possessions worth ≈ 8 % over the tuned rule on the training seeds; this is the smallest action
+# space in which a learner can win it, and the untrained policy, played deterministically, is the
+# rule itself (FOLLOW the most likely choice of both heads), so PPO starts at the rule.
 # RL Zoo-style hyperparameters, one flat mapping; agents/config.py documents every key.
-algo: ppo                         # Discrete(4): nothing to mask (the v1 masks act on the composed action)
+algo: maskable_ppo                # the two heads' masks; the v1 masks act on the composed action
 env_id: TrackMaintenanceSurrogate-v1  # surrogate passes; judged on TrackMaintenanceFast-v1
 env_kwargs:
   observation_mode: flat          # 57 values + the rule's flag: MlpPolicy
@@ -27,9 +29,8 @@ batch_size: 480
 n_epochs: 10
 gamma: 0.995
 gae_lambda: 0.98
-# No entropy bonus: exploration is the initial 5 % of departures from the rule, spread over the
-# three alternatives; a bonus would pull the policy toward uniform, i.e. toward a possession in
-# half of all decisions (each −2).
+# No entropy bonus: exploration is the initial spread (below); a bonus would pull the idle head
+# toward uniform, i.e. toward a possession in two of three idle decisions (each −2).
 ent_coef: 0.0
 # A small step and a tight clip, as for a warm start (bc_maskable_ppo_v1): the policy starts at the
 # rule's return, the critic starts untrained, and the first updates must not carry it far away
@@ -69,4 +70,9 @@ residual:
     end_cutoff_years: 0.0
     min_ride_years: 0.0
   deep_work_deviation_mm: 1.5     # the schedule's recipe threshold: lift + re-shim nearly everything deviating
-  follow_probability: 0.95        # ≈ 3 departures per 60-decision episode at the start
+  # initial spread: at the rule's ≈ 2.5 proposals per episode, a skip 20 % (cheap to try: the
+  # trigger fires again) and a deep recipe 5 %; at the ≈ 57 idle decisions 1 % an extra possession
+  # (≈ 0.6 per episode, each ≈ −2 in return), so one update of 64 episodes tries ≈ 30 skips and
+  # ≈ 35 extra possessions
+  proposal_probabilities: [0.75, 0.2, 0.05]
+  idle_probabilities: [0.99, 0.005, 0.005]
