@@ -41,6 +41,7 @@ from agents.rules_v1 import (  # noqa: E402
     SEG_LIFT_RESHIM,
 )
 from tests.test_rules_v1 import HORIZON, obs  # noqa: E402
+from tests.test_warm_start import BASE  # noqa: E402
 from track_env.physics.validation import ConfigError  # noqa: E402
 
 # a rule that possesses often within short episodes: deviation trigger 2 mm
@@ -163,22 +164,9 @@ def test_untrained_residual_model_plays_the_rule_through_evaluate(tmp_path: Path
 
 
 def _config(tmp_path: Path) -> Path:
+    # the warm-start tests' tiny run (2-year episodes on the surrogate), with a residual block
     cfg = {
-        "algo": "maskable_ppo",
-        "env_id": "TrackMaintenanceSurrogate-v1",
-        "env_config": "v1",
-        "env_kwargs": {"observation_mode": "flat"},
-        "env_config_overrides": {"horizon_years": 2.0, "settlement_threshold_mm": 3.0},
-        "vec_env": "batched",
-        "n_timesteps": 16,
-        "n_envs": 4,
-        "n_steps": 4,
-        "batch_size": 16,
-        "n_epochs": 1,
-        "normalize": {"norm_obs": True, "norm_reward": False},
-        "eval_freq": 0,
-        "checkpoint_freq": 0,
-        "log_freq": 0,
+        **BASE,
         "residual": {
             "rule": "condition",
             "params": PARAMS,
