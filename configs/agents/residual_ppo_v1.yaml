@@ -55,8 +55,10 @@ checkpoint_freq: 61440
 log_freq: 3840
 residual:
   rule: condition_horizon
-  # the horizon-aware condition rule as tuned on the physics (training seeds 0–19,
-  # agents/zoo/tuned_rules_v1.json, `condition_horizon`)
+  # the coordinate-tuned condition rule (agents.rule_search.TUNED_CONDITION_V1) with both horizon
+  # tests off: the learner sees the time left and may learn its own cutoff. (The horizon-tuned
+  # rule, agents/zoo/tuned_rules_v1.json `condition_horizon`, was found while the first run of
+  # this config trained; `tuned: agents/zoo/tuned_rules_v1.json` runs on top of it instead.)
   params:
     trigger_ride_index: 0.5
     trigger_deviation_mm: 8.0
