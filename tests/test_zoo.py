@@ -40,9 +40,13 @@ def test_committed_tuned_rules_are_the_warm_starts_teacher_and_the_search_consta
     from agents.tune_v1 import load_tuned_rules_v1
 
     tuned, data = load_tuned_rules_v1(ZOO_DIR / "tuned_rules_v1.json")
-    assert set(tuned) == {"condition", "schedule"} and data["best_rule"] == "condition"
+    assert set(tuned) == {"condition", "schedule", "condition_horizon"}
+    assert data["best_rule"] == "condition_horizon"
     assert tuned["condition"] == TUNED_CONDITION_V1
     assert tuned["schedule"] == {"period_years": 7.5, "work_deviation_mm": 1.5}
+    # the horizon-aware rule was searched from the tuned one: the same nine and two more
+    horizon = {"end_cutoff_years", "min_ride_years"}
+    assert set(tuned["condition_horizon"]) == set(TUNED_CONDITION_V1) | horizon
     teachers = [ZOO_DIR / n / "warm_start.json" for n in ENTRIES if n.startswith("bc_")]
     assert teachers
     for path in teachers:
