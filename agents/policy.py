@@ -227,7 +227,8 @@ def load_policy(
             raise FileNotFoundError(f"no VecNormalize statistics {vn_path}")
     norm = _load_pickle(vn_path) if vn_path is not None else None
     saved = SavedPolicy(model, norm, path, vn_path, run)
-    from agents.residual_v1 import ResidualPolicy, find_residual_spec  # noqa: PLC0415
+    from agents.residual_config import find_residual_spec  # noqa: PLC0415
+    from agents.residual_v1 import ResidualPolicy  # noqa: PLC0415
 
     residual = find_residual_spec(path)  # a residual learner acts through its rule
     return saved if residual is None else ResidualPolicy(saved, residual)

@@ -29,9 +29,10 @@ where a departure is cheap to try and plausible (a skip at a proposal: 20 % by d
 rarely where it costs a possession (1 % an idle decision). Residual policy learning (Silver et
 al. 2018, Johannink et al. 2019) with the masks of sb3-contrib's MaskablePPO.
 
-* :class:`ResidualSpec` — the rule, its parameters and the two residual settings; written as
-  ``residual.json`` beside a trained model (:data:`RESIDUAL_FILE`), which
-  :func:`agents.policy.load_policy` reads to wrap the model in :class:`ResidualPolicy`.
+* :class:`~agents.residual_config.ResidualSpec` — the rule, its parameters and the residual
+  settings (:mod:`agents.residual_config`, with the config key); written as ``residual.json``
+  beside a trained model, which :func:`agents.policy.load_policy` reads to wrap the model in
+  :class:`ResidualPolicy`.
 * :class:`ResidualVecEnvV1` — an SB3 ``VecEnvWrapper`` of a v1 ``VecEnv`` (flat observations):
   the two-head actions and their masks (``env_method("action_masks")``), observations with the
   flag appended; the inner env's action masks are applied to the composed v1 action.
@@ -41,11 +42,7 @@ al. 2018, Johannink et al. 2019) with the masks of sb3-contrib's MaskablePPO.
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -53,134 +50,30 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
+from agents.residual_config import (
+    ACTION_NVEC,
+    DEEP,
+    N_CHOICES,
+    POSSESS,
+    SKIP,
+    ResidualSpec,
+)
 from agents.rules_v1 import (
     CAMPAIGN_NONE,
     CAMPAIGN_POSSESSION,
-    RULES_V1,
     ConditionRuleV1,
-    make_rule_v1,
     possession_action,
 )
 
 __all__ = [
-    "DEEP",
-    "FOLLOW",
-    "ACTION_NVEC",
-    "N_CHOICES",
-    "POSSESS",
-    "RESIDUAL_FILE",
-    "SKIP",
     "ResidualPolicy",
-    "ResidualSpec",
     "ResidualVecEnvV1",
     "compose",
     "follow_bias",
     "head_masks",
     "propose",
+    "set_follow_bias",
 ]
-
-FOLLOW, DEEP = 0, 2  # both heads
-SKIP = 1  # the head used where the rule proposes a possession
-POSSESS = 1  # the head used where it does not
-N_CHOICES = 3
-ACTION_NVEC = (N_CHOICES, N_CHOICES)
-RESIDUAL_FILE = "residual.json"
-"""The spec's file beside a trained residual model (``model.zip``, ``best_model.zip``)."""
-
-_CONDITION_RULES = tuple(k for k, v in RULES_V1.items() if issubclass(v, ConditionRuleV1))
-
-
-@dataclass(frozen=True)
-class ResidualSpec:
-    """The rule under a residual learner, and the residual settings.
-
-    Args:
-        rule: a condition-family rule of :data:`agents.rules_v1.RULES_V1` (its state is the
-            years of the last possession, which the residual env keeps).
-        params: the rule's parameters (``horizon_years`` comes from ``horizon_years``).
-        horizon_years: the env's horizon [year].
-        deep_work_deviation_mm: the ``DEEP`` choices' lift + re-shim threshold [mm].
-        proposal_probabilities: the untrained policy's ``FOLLOW``, ``SKIP``, ``DEEP``
-            probabilities where the rule proposes a possession.
-        idle_probabilities: its ``FOLLOW``, ``POSSESS``, ``DEEP`` probabilities elsewhere.
-
-    Raises:
-        ValueError: naming the key, for an unknown or non-condition rule, a bad parameter, a
-            threshold < 0, or probabilities that are not three positive numbers summing to 1
-            with ``FOLLOW`` the largest.
-    """
-
-    rule: str = "condition_horizon"
-    params: Mapping[str, Any] = field(default_factory=dict)
-    horizon_years: float = 30.0
-    deep_work_deviation_mm: float = 1.5
-    proposal_probabilities: tuple[float, float, float] = (0.75, 0.2, 0.05)
-    idle_probabilities: tuple[float, float, float] = (0.99, 0.005, 0.005)
-
-    def __post_init__(self) -> None:
-        if self.rule not in _CONDITION_RULES:
-            raise ValueError(
-                f"residual.rule = {self.rule!r}: must be one of {', '.join(_CONDITION_RULES)}"
-            )
-        if not isinstance(self.params, Mapping) or "horizon_years" in self.params:
-            raise ValueError(
-                f"residual.params = {self.params!r}: a mapping of the rule's parameters, "
-                "without horizon_years (the env's)"
-            )
-        d = self.deep_work_deviation_mm
-        if not (isinstance(d, int | float) and math.isfinite(d) and d >= 0):
-            raise ValueError(f"residual.deep_work_deviation_mm = {d!r}: must be a number ≥ 0")
-        for key in ("proposal_probabilities", "idle_probabilities"):
-            p = getattr(self, key)
-            ok = (
-                isinstance(p, tuple | list)
-                and len(p) == N_CHOICES
-                and all(isinstance(x, int | float) and 0 < x < 1 for x in p)
-                and math.isclose(sum(p), 1.0, abs_tol=1e-6)
-                and p[FOLLOW] == max(p)
-            )
-            if not ok:
-                raise ValueError(
-                    f"residual.{key} = {p!r}: must be 3 numbers in (0, 1) summing to 1, the "
-                    "first (follow the rule) the largest"
-                )
-            object.__setattr__(self, key, tuple(float(x) for x in p))
-        try:
-            self.build_rule()
-        except (TypeError, ValueError) as err:
-            raise ValueError(f"residual.params = {dict(self.params)!r}: {err}") from None
-
-    def build_rule(self) -> ConditionRuleV1:
-        """The rule, with the spec's horizon."""
-        rule = make_rule_v1(self.rule, horizon_years=self.horizon_years, **dict(self.params))
-        assert isinstance(rule, ConditionRuleV1)
-        return rule
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-ready mapping (:meth:`from_json` reads it back)."""
-        return {
-            "rule": self.rule,
-            "params": dict(self.params),
-            "horizon_years": self.horizon_years,
-            "deep_work_deviation_mm": self.deep_work_deviation_mm,
-            "proposal_probabilities": list(self.proposal_probabilities),
-            "idle_probabilities": list(self.idle_probabilities),
-        }
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> ResidualSpec:
-        """The spec of :meth:`to_json` (or of a config's ``residual`` block plus the horizon)."""
-        known = {"rule", "params", "horizon_years", *_BLOCK_KEYS[3:]}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"residual: unknown keys {sorted(unknown)}; allowed {sorted(known)}")
-        return cls(**dict(data))
-
-    def save(self, folder: str | Path) -> Path:
-        """Write :data:`RESIDUAL_FILE` into ``folder``; returns its path."""
-        path = Path(folder) / RESIDUAL_FILE
-        path.write_text(json.dumps(self.to_json(), indent=2) + "\n", encoding="utf-8")
-        return path
 
 
 def follow_bias(spec: ResidualSpec) -> np.ndarray:
@@ -394,80 +287,6 @@ class ResidualPolicy:
             masks = np.asarray(action_masks, dtype=bool).reshape(obs.batch, -1)
         actions, last = compose(self.rule, self.spec, obs, proposal, last, choice, masks)
         return (actions if batched else actions[0]), last
-
-
-_BLOCK_KEYS = (
-    "rule",
-    "params",
-    "tuned",
-    "deep_work_deviation_mm",
-    "proposal_probabilities",
-    "idle_probabilities",
-)
-
-
-def residual_from_config(
-    data: Any, horizon_years: float, algo: str, env_id: str, env_kwargs: Mapping[str, Any]
-) -> ResidualSpec | None:
-    """The spec of an agent config's ``residual`` block (``None``: not a residual learner).
-
-    The block: ``rule`` (default ``condition_horizon``), its ``params`` or ``tuned`` (a
-    tuned-rules JSON holding the rule), and :class:`ResidualSpec`'s ``deep_work_deviation_mm``,
-    ``proposal_probabilities``, ``idle_probabilities``.
-
-    Raises:
-        ConfigError: naming ``residual.KEY``: an unknown key, a bad value, a missing tuned
-            file or rule, or a config the residual learner cannot serve (an algorithm other
-            than ``maskable_ppo``, which the two heads' masks need; a v0 id; the ``dict``
-            observation).
-    """
-    from track_env.physics.validation import ConfigError  # noqa: PLC0415
-    from track_env.registration import ENV_IDS_V1  # noqa: PLC0415
-
-    if data is None:
-        return None
-    if algo != "maskable_ppo":
-        raise ConfigError("residual", data, f"null for algo {algo!r} (maskable_ppo only)")
-    if env_id not in ENV_IDS_V1:
-        raise ConfigError("residual", data, f"null for env_id {env_id} (v1 ids only)")
-    if env_kwargs.get("observation_mode", "dict") != "flat":
-        raise ConfigError("residual", data, "null unless env_kwargs.observation_mode is 'flat'")
-    if not isinstance(data, Mapping):
-        raise ConfigError("residual", data, "null or a mapping (rule, params or tuned, …)")
-    unknown = set(data) - set(_BLOCK_KEYS)
-    if unknown:
-        raise ConfigError("residual", dict(data), f"keys among {', '.join(_BLOCK_KEYS)}")
-    block = dict(data)
-    rule = block.pop("rule", "condition_horizon")
-    tuned = block.pop("tuned", None)
-    params = dict(block.pop("params", None) or {})
-    if tuned is not None:
-        if params:
-            raise ConfigError("residual.tuned", tuned, "left out when params are given")
-        from agents.tune_v1 import load_tuned_rules_v1  # noqa: PLC0415
-
-        try:
-            rules, _ = load_tuned_rules_v1(tuned)
-        except (OSError, ValueError) as err:
-            raise ConfigError("residual.tuned", tuned, f"a v1 tuned-rules JSON ({err})") from None
-        if rule not in rules:
-            why = f"a tuned-rules JSON with rule {rule!r} (found: {sorted(rules) or 'none'})"
-            raise ConfigError("residual.tuned", tuned, why)
-        params = {k: v for k, v in rules[rule].items() if k != "horizon_years"}
-    try:
-        return ResidualSpec(rule=rule, params=params, horizon_years=horizon_years, **block)
-    except (TypeError, ValueError) as err:
-        raise ConfigError("residual", dict(data), str(err)) from None
-
-
-def find_residual_spec(model_path: str | Path) -> ResidualSpec | None:
-    """The :data:`RESIDUAL_FILE` of a saved model: in its folder or (a checkpoint) the one above."""
-    path = Path(model_path)
-    for folder in (path.parent, path.parent.parent):
-        spec_file = folder / RESIDUAL_FILE
-        if spec_file.is_file():
-            return ResidualSpec.from_json(json.loads(spec_file.read_text(encoding="utf-8")))
-    return None
 
 
 def set_follow_bias(model: Any, spec: ResidualSpec) -> None:

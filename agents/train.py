@@ -28,17 +28,14 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import functools
 import importlib.util
 import logging
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import gymnasium as gym
 
 import track_env  # noqa: F401  (registers the environment ids)
 from agents.callbacks import make_callbacks
@@ -47,17 +44,11 @@ from agents.config import (
     AgentConfig,
     agent_config_path,
     build_env_config,
-    env_numerics,
     load_agent_config,
     validate_agent_config,
 )
 from agents.policy import algo_class
-from agents.residual_v1 import (
-    ResidualSpec,
-    ResidualVecEnvV1,
-    residual_from_config,
-    set_follow_bias,
-)
+from agents.residual_v1 import set_follow_bias
 from agents.run_folder import (
     RUN_JSON,
     RunSettings,
@@ -69,13 +60,13 @@ from agents.run_folder import (
     write_run_json,
 )
 from agents.seeds import TRAIN_SEED_STRIDE, VALIDATION_SEED_BASE, train_seeds, validation_seeds
+from agents.train_envs import residual_spec, vec_env
 from agents.warm_start import warm_start
 from track_env.env.config import EnvConfig
 from track_env.env.config_v1 import EnvConfigV1
-from track_env.env.environment_v1 import TrackMaintenanceEnvV1
 from track_env.physics.validation import ConfigError
 
-__all__ = ["FORKSERVER_PRELOAD", "train"]
+__all__ = ["train"]
 
 log = logging.getLogger(__name__)
 
@@ -86,63 +77,6 @@ SEEDING = (
     f"validation worker k reset with {VALIDATION_SEED_BASE}+k before every evaluation during "
     "training"
 )
-
-FORKSERVER_PRELOAD = ("__main__", "stable_baselines3.common.vec_env.subproc_vec_env", __name__)
-"""Modules the forkserver imports once, so that each worker starts in ~0.1 s instead of ~2 s."""
-
-
-# --------------------------------------------------------------------------------------------
-# Environments and model
-# --------------------------------------------------------------------------------------------
-
-
-def _make_env(env_id: str, env_config: AnyEnvConfig, env_kwargs: dict[str, Any]) -> gym.Env:
-    # a worker process unpickles this function, importing this module and so track_env
-    return gym.make(env_id, config=env_config, **env_kwargs)
-
-
-def _make_bare_v1(env_id: str, env_config: EnvConfigV1, env_kwargs: dict) -> TrackMaintenanceEnvV1:
-    """A v1 env without gym's wrappers (``BatchedVecEnvV1`` drives its step as a generator)."""
-    return TrackMaintenanceEnvV1(config=env_config, numerics=env_numerics(env_id), **env_kwargs)
-
-
-def _vec_env(cfg: AgentConfig, env_config: AnyEnvConfig, n: int) -> Any:
-    """``n`` workers under a ``VecMonitor``, as ``cfg.vec_env`` says (module docstring).
-
-    ``subproc`` starts SB3's default (``forkserver`` where available, else ``spawn``); the
-    forkserver preload only takes effect if it has not been started yet in this process.
-    """
-    import multiprocessing as mp  # noqa: PLC0415
-
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor  # noqa: PLC0415
-
-    if cfg.vec_env == "batched":
-        from track_env.env.batched import BatchedVecEnvV1  # noqa: PLC0415
-
-        bare = functools.partial(_make_bare_v1, cfg.env_id, env_config, dict(cfg.env_kwargs))
-        return _residual(cfg, env_config, VecMonitor(BatchedVecEnvV1([bare] * n)))
-    fns: list[Callable[[], Any]] = [
-        functools.partial(_make_env, cfg.env_id, env_config, dict(cfg.env_kwargs))
-    ] * n
-    if n == 1:
-        return _residual(cfg, env_config, VecMonitor(DummyVecEnv(fns)))
-    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-    if method == "forkserver":
-        mp.set_forkserver_preload(list(FORKSERVER_PRELOAD))
-    return _residual(cfg, env_config, VecMonitor(SubprocVecEnv(fns, start_method=method)))
-
-
-def _residual_spec(cfg: AgentConfig, env_config: AnyEnvConfig) -> ResidualSpec | None:
-    """The residual learner's spec (:mod:`agents.residual_v1`), or ``None``."""
-    return residual_from_config(
-        cfg.residual, env_config.horizon_years, cfg.algo, cfg.env_id, cfg.env_kwargs
-    )
-
-
-def _residual(cfg: AgentConfig, env_config: AnyEnvConfig, venv: Any) -> Any:
-    """``venv`` under the residual actions of ``cfg.residual``, if any."""
-    spec = _residual_spec(cfg, env_config)
-    return venv if spec is None else ResidualVecEnvV1(venv, spec)
 
 
 def _policy_kwargs(cfg: AgentConfig) -> dict[str, Any]:
@@ -276,7 +210,7 @@ def _eval_env(plan: _Plan) -> Any:
         return None
     from stable_baselines3.common.vec_env import VecNormalize  # noqa: PLC0415
 
-    env = _vec_env(plan.cfg, plan.env_config, plan.settings.n_eval_envs)
+    env = vec_env(plan.cfg, plan.env_config, plan.settings.n_eval_envs)
     norm = plan.cfg.normalize_kwargs()
     if norm is not None:
         env = VecNormalize(env, **{**norm, "training": False, "norm_reward": False})
@@ -311,7 +245,7 @@ def _model(plan: _Plan, venv: Any) -> tuple[Any, Any]:
         verbose=0,
         **cfg.algo_kwargs(),
     )
-    spec = _residual_spec(cfg, plan.env_config)
+    spec = residual_spec(cfg, plan.env_config)
     if spec is not None:  # the untrained policy plays the rule
         set_follow_bias(model, spec)
     return model, venv
@@ -391,7 +325,7 @@ def train(
     out = Path(out_dir)
     plan = _plan(config_path_or_name, timesteps, seed, out, resume, n_envs)
     out.mkdir(parents=True, exist_ok=True)
-    venv = _vec_env(plan.cfg, plan.env_config, plan.settings.n_envs)
+    venv = vec_env(plan.cfg, plan.env_config, plan.settings.n_envs)
     eval_env, model = None, None
     try:
         eval_env = _eval_env(plan)
@@ -400,7 +334,7 @@ def train(
         model.set_random_seed(plan.settings.seed)
         venv.seed(plan.settings.seeds[0])  # worker w: seeds[0] + w = seed * STRIDE + w
         write_run_json(out / RUN_JSON, plan.saved, plan.settings, SEEDING, command)
-        residual = _residual_spec(plan.cfg, plan.env_config)
+        residual = residual_spec(plan.cfg, plan.env_config)
         if residual is not None:  # beside model.zip / best_model.zip: load_policy reads it
             residual.save(out)
         if plan.cfg.warm_start is not None and plan.checkpoint is None:  # fresh runs only

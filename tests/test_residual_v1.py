@@ -18,20 +18,22 @@ from agents.evaluate_v1 import EnvFactoryV1, run_episode_v1  # noqa: E402
 from agents.headroom import COST_TERMS  # noqa: E402
 from agents.obs_v1 import view_observation  # noqa: E402
 from agents.policy import load_agent, load_policy  # noqa: E402
-from agents.residual_v1 import (  # noqa: E402
+from agents.residual_config import (  # noqa: E402
     DEEP,
     FOLLOW,
     POSSESS,
     RESIDUAL_FILE,
     SKIP,
-    ResidualPolicy,
     ResidualSpec,
+    residual_from_config,
+)
+from agents.residual_v1 import (  # noqa: E402
+    ResidualPolicy,
     ResidualVecEnvV1,
     compose,
     follow_bias,
     head_masks,
     propose,
-    residual_from_config,
     set_follow_bias,
 )
 from agents.rules_v1 import (  # noqa: E402

@@ -17,13 +17,14 @@ from agents.config import (  # noqa: E402
     ALGO_KWARGS,
     AgentConfig,
     build_env_config,
-    from_rl_zoo,
     load_agent_config,
     validate_agent_config,
 )
 from agents.policy import load_agent  # noqa: E402
+from agents.rl_zoo_config import from_rl_zoo  # noqa: E402
 from agents.run_folder import latest_checkpoint, surrogate_identity  # noqa: E402
-from agents.train import _check_same_run, _vec_env, train  # noqa: E402
+from agents.train import _check_same_run, train  # noqa: E402
+from agents.train_envs import vec_env as _vec_env  # noqa: E402
 from track_env.env.batched import BatchedVecEnvV1  # noqa: E402
 from track_env.env.config_v1 import EnvConfigV1  # noqa: E402
 from track_env.io.config_loader import config_dir  # noqa: E402

@@ -18,6 +18,7 @@ from agents.config import build_env_config, load_agent_config, validate_agent_co
 from agents.policy import load_agent  # noqa: E402
 from agents.rules_v1 import CAMPAIGN_POSSESSION  # noqa: E402
 from agents.run_folder import latest_checkpoint  # noqa: E402
+from agents.train_envs import vec_env  # noqa: E402
 from agents.warm_start import (  # noqa: E402
     Teaching,
     _rule_act,
@@ -207,7 +208,7 @@ def test_cloned_policy_reproduces_the_teacher_on_its_states():
     env_config = build_env_config(cfg)
     # the model and VecNormalize-wrapped env exactly as a fresh training run builds them
     plan = SimpleNamespace(cfg=cfg, checkpoint=None, settings=SimpleNamespace(seed=0))
-    model, venv = train_module._model(plan, train_module._vec_env(cfg, env_config, 4))
+    model, venv = train_module._model(plan, vec_env(cfg, env_config, 4))
     try:
         venv.seed(11)
         rule, _ = teacher_rule(ws, env_config.horizon_years)
