@@ -245,9 +245,8 @@ def _model(plan: _Plan, venv: Any) -> tuple[Any, Any]:
         verbose=0,
         **cfg.algo_kwargs(),
     )
-    spec = residual_spec(cfg, plan.env_config)
-    if spec is not None:  # the untrained policy plays the rule
-        set_follow_bias(model, spec)
+    if cfg.residual is not None:  # the untrained policy plays the rule
+        set_follow_bias(model, residual_spec(cfg, plan.env_config))
     return model, venv
 
 
