@@ -35,7 +35,11 @@ from agents.headroom import COST_TERMS, EnvSpecV1, Plan, run_episode
 from agents.obs_v1 import apply_masks_v1, view_observation
 from agents.rules_v1 import CAMPAIGN_POSSESSION, possession_action
 
-__all__ = ["SHIFTS", "TimedEpisode", "hindsight_search", "rule_epochs"]
+__all__ = ["RECIPE_KINDS", "SHIFTS", "TimedEpisode", "hindsight_search", "rule_epochs"]
+
+RECIPE_KINDS = ("condition", "condition_horizon")
+"""Rules whose possessions use :func:`agents.rules_v1.possession_action`'s recipe (the
+horizon rule only decides *when*; its recipe is the condition rule's)."""
 
 SHIFTS = (1, 2, 4, -1, -2, -4)
 """Epochs a possession is moved by, in the order tried (later first: a deferred possession
@@ -150,9 +154,17 @@ class TimedEpisode:
         return self.run(plan, fresh=True).cost
 
 
-def rule_epochs(env_spec: EnvSpecV1, seed: int, params: dict[str, Any]) -> tuple[list[int], float]:
-    """The epochs at which the condition rule with ``params`` possesses, and its episode cost."""
-    record = run_episode(Plan("condition", "condition", params), seed, env_spec)
+def rule_epochs(
+    env_spec: EnvSpecV1, seed: int, params: dict[str, Any], kind: str = "condition"
+) -> tuple[list[int], float]:
+    """The epochs at which the rule ``kind`` with ``params`` possesses, and its episode cost.
+
+    ``kind``: a condition-family rule (``condition`` or ``condition_horizon``), whose recipe
+    at a possession is :func:`agents.rules_v1.possession_action`'s.
+    """
+    if kind not in RECIPE_KINDS:
+        raise ValueError(f"rule kind = {kind!r}: hindsight plans need one of {RECIPE_KINDS}")
+    record = run_episode(Plan(kind, kind, params), seed, env_spec)
     return record["possession_epochs"], record["total_cost"]
 
 

@@ -2,17 +2,26 @@
 
 For each episode (``reset(seed)``, evaluation seeds 100000… by default: the README table's
 episodes), :func:`agents.hindsight.hindsight_search` starts from the epochs at which the
-tuned condition rule possessed and searches, knowing the episode, for the cheapest set of
-possession epochs with the rule's recipe at each (a clairvoyant reference, not a policy; the
-rule's triggers are replaced by the plan). The paired saving of these plans against the tuned
-rule on the same episodes is what adapting the *timing* to each episode is worth; a learner
-must also find it without knowing the episode.
+tuned rule (``--rule``: ``condition`` or ``condition_horizon``, parameters from ``--tuned``)
+possessed and searches, knowing the episode, for the cheapest set of possession epochs with
+the rule's recipe at each (a clairvoyant reference, not a policy; the rule's triggers are
+replaced by the plan). The paired saving of these plans against the tuned rule on the same
+episodes is what adapting the *timing* to each episode is worth; a learner must also find it
+without knowing the episode.
 
 Each seed runs in its own process (``--workers``) and is written to ``OUT/seeds/seed_S.json``
 when done; a rerun skips the seeds done. The summary (per-seed costs, the paired saving with
 t and bootstrap 95 % CIs) goes to ``OUT/hindsight.json``, a bar plot to ``OUT/hindsight.png``.
 
+``--reuse DIR`` (an earlier run of this script, e.g. from the other rule): the search is a
+deterministic function of the episode, the start epochs, the recipe and the budget, so a seed
+whose start, recipe, env and budget equal DIR's takes DIR's result instead of re-running it.
+The summary then also reports ``best_known``: per seed the cheaper of the two runs' plans
+(both are open-loop plans with the same recipe on the same episode), against this run's rule.
+
     python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 40 min
+    python scripts/hindsight_v1.py --rule condition_horizon --seeds 20 --first-seed 0 \
+        --workers 2 --reuse results/hindsight_v1 --out results/hindsight_horizon_v1
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ import numpy as np
 
 from agents.headroom import EnvSpecV1
 from agents.hindsight import (
+    RECIPE_KINDS,
     TimedEpisode,
     ci_text,
     hindsight_search,
@@ -33,37 +43,86 @@ from agents.hindsight import (
     plot_savings,
     rule_epochs,
 )
-from agents.rule_search import TUNED_CONDITION_V1 as TUNED_CONDITION
 from agents.seeds import EVAL_SEED_START
 from agents.stats import paired_difference
+from agents.tune_v1 import load_tuned_rules_v1
 from track_env.io.results import atomic_write_json, git_commit
 
 
-def search_seed(seed: int, out: Path, spec: EnvSpecV1, max_episodes: int) -> dict[str, Any]:
-    """One episode's hindsight search from the tuned rule's possessions; written to ``seeds/``."""
+def _recipe(params: dict[str, Any]) -> tuple[float, float | None]:
+    return params["work_deviation_mm"], params["work_gap_mm"]
+
+
+def _reusable(reuse: Path | None, seed: int, search: dict[str, Any], epochs: list[int]) -> Any:
+    """DIR's result for ``seed`` if its search was this one's (start, recipe, env, budget)."""
+    if reuse is None or not (reuse / "seeds" / f"seed_{seed}.json").is_file():
+        return None
+    summary = json.loads((reuse / "hindsight.json").read_text(encoding="utf-8"))
+    same = (
+        summary["env"] == search["env"]
+        and summary["max_episodes"] == search["max_episodes"]
+        and _recipe(summary["rule"]["params"]) == _recipe(search["rule"]["params"])
+    )
+    result = json.loads((reuse / "seeds" / f"seed_{seed}.json").read_text(encoding="utf-8"))
+    return result if same and result["rule_epochs"] == epochs else None
+
+
+def search_seed(seed: int, out: Path, search: dict[str, Any], reuse: Path | None) -> dict:
+    """One episode's hindsight search from the tuned rule's possessions; written to ``seeds/``.
+
+    ``search``: ``env`` (an :class:`EnvSpecV1`'s key), ``rule`` (kind, params),
+    ``max_episodes``.
+    """
     path = out / "seeds" / f"seed_{seed}.json"
     if path.exists():
-        return json.loads(path.read_text(encoding="utf-8"))
-    epochs, rule_cost = rule_epochs(spec, seed, TUNED_CONDITION)
-    episode = TimedEpisode(
-        spec, seed, TUNED_CONDITION["work_deviation_mm"], TUNED_CONDITION["work_gap_mm"]
-    )
-    result = hindsight_search(episode, epochs, max_episodes=max_episodes)
-    result = {"seed": seed, "rule_cost": rule_cost, "rule_epochs": epochs, **result}
+        done = json.loads(path.read_text(encoding="utf-8"))
+        if done.get("rule", search["rule"]) != search["rule"]:
+            raise ValueError(
+                f"{path}: searched from rule {done['rule']['kind']} with other parameters "
+                f"than --rule {search['rule']['kind']}; use another --out"
+            )
+        return done
+    spec = EnvSpecV1(**{k: search["env"][k] for k in ("env_id", "horizon_years")})
+    rule = search["rule"]
+    epochs, rule_cost = rule_epochs(spec, seed, rule["params"], rule["kind"])
+    result = _reusable(reuse, seed, search, epochs)
+    if result is None:
+        episode = TimedEpisode(spec, seed, *_recipe(rule["params"]))
+        result = hindsight_search(episode, epochs, max_episodes=search["max_episodes"])
+    else:
+        result = {**result, "reused_from": str(reuse / "seeds" / path.name)}
+    result = {**result, "seed": seed, "rule": rule, "rule_cost": rule_cost, "rule_epochs": epochs}
     atomic_write_json(path, result)
     return result
 
 
-def summarise(results: list[dict[str, Any]], spec: EnvSpecV1, max_episodes: int) -> dict:
+def _best_known(results: list[dict[str, Any]], reuse: Path) -> dict[str, Any]:
+    """Per seed the cheaper plan of this run and ``reuse``'s, against this run's rule."""
+    rows = []
+    for r in results:
+        other = reuse / "seeds" / f"seed_{r['seed']}.json"
+        costs = [r["best"]["fresh_cost"]]
+        if other.is_file():
+            costs.append(json.loads(other.read_text(encoding="utf-8"))["best"]["fresh_cost"])
+        rows.append(min(costs))
+    diff = paired_difference(rows, [r["rule_cost"] for r in results])
+    return {
+        "other_run": str(reuse),
+        "mean_cost": float(np.mean(rows)),
+        "paired": diff.to_json(),
+        "saving_percent": -100.0 * diff.relative,
+        "per_seed_cost": rows,
+    }
+
+
+def summarise(results: list[dict[str, Any]], search: dict[str, Any], reuse: Path | None) -> dict:
     """Per-seed costs and the paired difference hindsight − rule (negative: cheaper)."""
     results = sorted(results, key=lambda r: r["seed"])
     best = [r["best"]["fresh_cost"] for r in results]
     rule = [r["rule_cost"] for r in results]
     diff = paired_difference(best, rule)
     return {
-        "env": json.loads(spec.key()),
-        "rule": {"kind": "condition", "params": TUNED_CONDITION},
-        "max_episodes": max_episodes,
+        **search,
         "seeds": [r["seed"] for r in results],
         "rule_mean_cost": diff.reference_mean,
         "hindsight_mean_cost": float(np.mean(best)),
@@ -80,9 +139,11 @@ def summarise(results: list[dict[str, Any]], spec: EnvSpecV1, max_episodes: int)
                 "best_cost": r["best"]["fresh_cost"],
                 "best_epochs": r["best"]["epochs"],
                 "converged": r["converged"],
+                "reused": "reused_from" in r,
             }
             for r in results
         ],
+        **({"best_known": _best_known(results, reuse)} if reuse is not None else {}),
         "git_commit": git_commit(),
     }
 
@@ -93,6 +154,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=EVAL_SEED_START)
     parser.add_argument("--workers", type=int, default=1, help="processes (one seed each)")
     parser.add_argument("--max-episodes", type=int, default=40, help="search budget per seed")
+    parser.add_argument("--rule", choices=RECIPE_KINDS, default="condition", help="start rule")
+    parser.add_argument(
+        "--tuned", type=Path, default=Path("agents/zoo/tuned_rules_v1.json"), help="its params"
+    )
+    parser.add_argument("--reuse", type=Path, default=None, help="an earlier run's --out")
     parser.add_argument("--env-id", default="TrackMaintenanceFast-v1")
     parser.add_argument("--horizon-years", type=float, default=None, help="shorter episodes")
     parser.add_argument("--out", type=Path, default=Path("results/hindsight_v1"))
@@ -100,10 +166,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if min(args.seeds, args.workers, args.max_episodes) < 1 or args.first_seed < 0:
         parser.error("--seeds, --workers and --max-episodes must be ≥ 1, --first-seed ≥ 0")
+    tuned, _ = load_tuned_rules_v1(args.tuned)
+    if args.rule not in tuned:
+        parser.error(f"--tuned {args.tuned}: no entry for rule {args.rule!r} (has {sorted(tuned)})")
+    if args.reuse is not None and not (args.reuse / "hindsight.json").is_file():
+        parser.error(f"--reuse {args.reuse}: no hindsight.json there")
     spec = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
+    search = {
+        "env": json.loads(spec.key()),
+        "rule": {"kind": args.rule, "params": tuned[args.rule]},
+        "max_episodes": args.max_episodes,
+    }
     (args.out / "seeds").mkdir(parents=True, exist_ok=True)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    tasks = [(s, args.out, spec, args.max_episodes) for s in seeds]
+    tasks = [(s, args.out, search, args.reuse) for s in seeds]
     results = map_seeds(
         search_seed,
         tasks,
@@ -115,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         ),
     )
-    summary = summarise(results, spec, args.max_episodes)
+    summary = summarise(results, search, args.reuse)
     atomic_write_json(args.out / "hindsight.json", summary)
     rows = summary["per_seed"]
     plot_savings(
@@ -136,6 +212,12 @@ def main(argv: list[str] | None = None) -> int:
             f"(difference t-CI {ci_text(p)}), "
             f"{summary['seeds_improved']} of {len(results)} seeds improved"
         )
+        if "best_known" in summary:
+            b = summary["best_known"]
+            print(
+                f"best known plan per seed (with {b['other_run']}): {b['mean_cost']:.0f}: "
+                f"saving {b['saving_percent']:.1f} % (difference t-CI {ci_text(b['paired'])})"
+            )
     return 0
 
 

@@ -74,7 +74,7 @@ def test_bad_inputs_are_refused():
 
 
 @pytest.mark.slow
-def test_script_writes_the_summary_and_resumes(repo_root, tmp_path, capsys):
+def test_script_writes_the_summary_resumes_and_reuses(repo_root, tmp_path, capsys):
     import importlib.util
     import json
 
@@ -93,3 +93,19 @@ def test_script_writes_the_summary_and_resumes(repo_root, tmp_path, capsys):
     assert script.main([*argv, "--out", str(tmp_path)]) == 0  # resumed: nothing re-run
     assert seed_file.read_text() == before
     assert "saving" in capsys.readouterr().out
+
+    # a second folder with --reuse takes the first one's identical search
+    second = tmp_path / "second"
+    assert script.main([*argv, "--out", str(second), "--reuse", str(tmp_path)]) == 0
+    two = json.loads((second / "hindsight.json").read_text())
+    assert two["per_seed"][0]["reused"] and not row.get("reused")
+    assert two["per_seed"][0]["best_cost"] == row["best_cost"]
+    assert two["best_known"]["mean_cost"] == pytest.approx(row["best_cost"])
+    # a folder searched from one rule is not resumed for another
+    with pytest.raises(ValueError, match="searched from rule condition"):
+        script.main([*argv, "--out", str(tmp_path), "--rule", "condition_horizon"])
+    # the horizon rule (3-year cutoff) does not possess in a 1-year episode: its own search
+    third = tmp_path / "third"
+    assert script.main([*argv, "--out", str(third), "--rule", "condition_horizon"]) == 0
+    other = json.loads((third / "hindsight.json").read_text())["per_seed"][0]
+    assert other["rule_epochs"] == [] and not other["reused"]
