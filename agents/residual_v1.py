@@ -270,13 +270,7 @@ class ResidualPolicy:
             ValueError: an observation of another size than the model was trained on.
         """
         obs, batched = view_observation(observation)
-        flat = np.asarray(observation, dtype=np.float32).reshape(obs.batch, -1)
-        want = self.saved.model.observation_space.shape[0]
-        if flat.shape[1] + 1 != want:
-            raise ValueError(
-                f"residual model {self.path}: trained on {want - 1} observation values, "
-                f"given {flat.shape[1]}"
-            )
+        flat = self._flat(observation, obs.batch)
         last = np.full(obs.batch, -np.inf) if state is None else state
         proposal, last = propose(self.rule, obs, last, episode_start)
         choice, _ = self.saved.predict(
@@ -287,6 +281,36 @@ class ResidualPolicy:
             masks = np.asarray(action_masks, dtype=bool).reshape(obs.batch, -1)
         actions, last = compose(self.rule, self.spec, obs, proposal, last, choice, masks)
         return (actions if batched else actions[0]), last
+
+    def _flat(self, observation: Any, batch: int) -> np.ndarray:
+        flat = np.asarray(observation, dtype=np.float32).reshape(batch, -1)
+        want = self.saved.model.observation_space.shape[0]
+        if flat.shape[1] + 1 != want:
+            raise ValueError(
+                f"residual model {self.path}: trained on {want - 1} observation values, "
+                f"given {flat.shape[1]}"
+            )
+        return flat
+
+    def probabilities(self, observation: Any, proposal: np.ndarray) -> np.ndarray:
+        """``(B, 3)`` probabilities of the choices of the head that applies at each state.
+
+        At a proposal (``proposal[:, 0]`` is a possession) follow / skip / deep, elsewhere
+        follow / possess / deep; ``proposal`` as :func:`propose` returns it for these states.
+        What a stochastic policy would play, and what moves before the deterministic one does.
+        """
+        import torch  # noqa: PLC0415
+
+        obs, _ = view_observation(observation)
+        aug = _augment(self._flat(observation, obs.batch), proposal)
+        if self.saved.vecnormalize is not None:
+            aug = self.saved.vecnormalize.normalize_obs(aug)
+        policy = self.saved.model.policy
+        obs_t, _ = policy.obs_to_tensor(aug)
+        with torch.no_grad():
+            dist = policy.get_distribution(obs_t, action_masks=head_masks(proposal))
+        at_proposal, idle = (d.probs.cpu().numpy() for d in dist.distributions)
+        return np.where((proposal[:, 0] == CAMPAIGN_POSSESSION)[:, None], at_proposal, idle)
 
 
 def set_follow_bias(model: Any, spec: ResidualSpec) -> None:

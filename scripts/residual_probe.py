@@ -23,28 +23,11 @@ import numpy as np
 
 from agents.obs_v1 import apply_masks_v1, view_observation
 from agents.policy import load_agent, load_policy
-from agents.residual_v1 import ResidualPolicy, head_masks, propose
+from agents.residual_v1 import ResidualPolicy, propose
 from agents.rules_v1 import CAMPAIGN_POSSESSION
 from agents.seeds import VALIDATION_SEED_BASE
 
 BINS_YEARS = (0.0, 3.0, 6.0, 10.0, 15.0, 20.0, 30.0)
-
-
-def _probabilities(policy: ResidualPolicy, flat: np.ndarray, proposal: np.ndarray) -> np.ndarray:
-    """``(3,)`` probabilities of the applying head's choices at one state."""
-    import torch  # noqa: PLC0415
-
-    saved = policy.saved
-    flag = float(proposal[0, 0] == CAMPAIGN_POSSESSION)
-    aug = np.concatenate([flat, [flag]])[None].astype(np.float32)
-    if saved.vecnormalize is not None:
-        aug = saved.vecnormalize.normalize_obs(aug)
-    obs_t, _ = saved.model.policy.obs_to_tensor(aug)
-    masks = head_masks(proposal)
-    with torch.no_grad():
-        dist = saved.model.policy.get_distribution(obs_t, action_masks=masks)
-    heads = [d.probs[0].numpy() for d in dist.distributions]
-    return heads[0] if proposal[0, 0] == CAMPAIGN_POSSESSION else heads[1]
 
 
 def probe(policy: ResidualPolicy, env_id: str, episodes: int) -> dict:
@@ -62,7 +45,7 @@ def probe(policy: ResidualPolicy, env_id: str, episodes: int) -> dict:
         while not done:
             view, _ = view_observation(obs)
             proposal, last = propose(policy.rule, view, last, None)
-            p = _probabilities(policy, np.asarray(obs, dtype=np.float32), proposal)
+            p = policy.probabilities(obs, proposal)[0]
             years_left = float((1.0 - view.elapsed_fraction[0]) * horizon)
             rows.append((bool(proposal[0, 0] == CAMPAIGN_POSSESSION), years_left, p))
             if proposal[0, 0] == CAMPAIGN_POSSESSION:  # the rule's cooldown state

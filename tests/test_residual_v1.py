@@ -163,6 +163,14 @@ def test_untrained_residual_model_plays_the_rule_through_evaluate(tmp_path: Path
     assert isinstance(policy, ResidualPolicy)
     rec = run_episode_v1("residual", str(tmp_path / "model.zip"), 7, SHORT)
     assert rec["total_cost"] == pytest.approx(_rule_cost(7)[0], rel=1e-9)
+    # its choice probabilities are the initial spreads (the hidden layers add ~1e-2 logits)
+    first, _ = SHORT("flat").reset(seed=7)
+    o = np.stack([first, first])
+    proposal = np.array([[CAMPAIGN_POSSESSION, 1], [CAMPAIGN_NONE, 0]])  # only column 0 counts
+    probs = policy.probabilities(o, proposal)
+    assert probs.sum(axis=1) == pytest.approx([1.0, 1.0])
+    assert probs[0] == pytest.approx(spec.proposal_probabilities, abs=0.03)
+    assert probs[1] == pytest.approx(spec.idle_probabilities, abs=0.03)
 
 
 def _config(tmp_path: Path) -> Path:
