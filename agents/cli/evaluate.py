@@ -35,7 +35,8 @@ def _add_env_arguments(p: argparse.ArgumentParser) -> None:
         choices=(*ENV_IDS, *ENV_IDS_V1),
         default=None,
         help="registered env id (default: the v0 env, --numerics); a v1 id runs the v1 env "
-        "and its rules (do_nothing, schedule, condition), paired against --reference",
+        "and its rules (do_nothing, schedule, condition, condition_horizon), paired against "
+        "--reference",
     )
     p.add_argument(
         "--env-config",
@@ -142,7 +143,8 @@ def add_evaluate(subparsers: argparse._SubParsersAction) -> None:
         required=True,
         metavar="LIST",
         help="comma-separated: rules (v0: do_nothing, threshold, periodic; v1: do_nothing, "
-        "schedule, condition), zoo:NAME (v1: agents/zoo/NAME/model.zip) and/or paths of "
+        "schedule, condition, condition_horizon), zoo:NAME (v1: agents/zoo/NAME/model.zip) "
+        "and/or paths of "
         "saved PPO/MaskablePPO models (.zip; a vecnormalize.pkl beside one is used)",
     )
     p.add_argument(
