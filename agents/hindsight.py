@@ -8,8 +8,10 @@ plans "a possession at these decision epochs, the tuned rule's recipe at each"
 which the tuned rule possessed on that episode; the search knows the whole episode (hidden
 traffic, settlement events, measurement noise), so its result is a clairvoyant reference,
 not a policy. Local search, first improvement: every neighbour of the current plan (a
-possession left out, moved by a few epochs, one added) is run; the first that is cheaper is
-taken and the neighbours are generated again, until none is cheaper or the budget is spent.
+possession left out, moved by a few epochs, one added; with a deep recipe given, also one
+possession's recipe toggled between the rule's and the deep one) is run; the first that is
+cheaper is taken and the neighbours are generated again, until none is cheaper or the budget is
+spent.
 
 A neighbour shares the episode up to its first changed epoch with the current plan; the
 runner keeps a snapshot (deep copy) of the env at every epoch of the current plan's episode
@@ -55,6 +57,7 @@ class _Run:
     """One episode of a plan: the env before each epoch it reached, and the costs so far."""
 
     plan: frozenset[int]
+    deep: frozenset[int] = frozenset()  # possessions with the deep recipe (a subset of plan)
     snapshots: list[Any] = field(default_factory=list)  # (env, obs) before epoch k
     cost_before: list[float] = field(default_factory=list)  # cost of epochs < k
     cost: float = math.nan
@@ -70,13 +73,21 @@ class TimedEpisode:
         seed: ``reset`` seed of the episode.
         work_deviation_mm: the recipe's lift + re-shim threshold [mm] (the tuned rule's).
         work_gap_mm: the recipe's lift-on-inspected-gap threshold [mm].
+        deep_work_deviation_mm: the deep recipe's lift + re-shim threshold [mm] (the residual
+            learner's ``deep`` choice), for the possessions a plan marks deep; ``None``: none.
     """
 
     def __init__(
-        self, env_spec: EnvSpecV1, seed: int, work_deviation_mm: float, work_gap_mm: float
+        self,
+        env_spec: EnvSpecV1,
+        seed: int,
+        work_deviation_mm: float,
+        work_gap_mm: float,
+        deep_work_deviation_mm: float | None = None,
     ) -> None:
         self.env_spec, self.seed = env_spec, int(seed)
         self.work_deviation_mm, self.work_gap_mm = float(work_deviation_mm), float(work_gap_mm)
+        self.deep_work_deviation_mm = deep_work_deviation_mm
         env = env_spec.make().unwrapped
         obs, _ = env.reset(seed=self.seed)
         self._root = (env, obs)
@@ -97,25 +108,41 @@ class TimedEpisode:
         self.episodes_run = 0
         self.epochs_run = 0
 
-    def _action(self, env: Any, obs: Any, possess: bool) -> np.ndarray:
+    def _action(self, env: Any, obs: Any, possess: bool, deep: bool) -> np.ndarray:
         view, _ = view_observation(obs)
-        action = possession_action(
-            view, np.array([possess]), self.work_deviation_mm, self.work_gap_mm
-        )
+        threshold = self.deep_work_deviation_mm if deep else self.work_deviation_mm
+        action = possession_action(view, np.array([possess]), threshold, self.work_gap_mm)
         return apply_masks_v1(action, env.action_masks()[None, :])[0]
 
-    def run(self, plan: frozenset[int], base: _Run | None = None, *, fresh: bool = False) -> _Run:
+    def run(
+        self,
+        plan: frozenset[int],
+        base: _Run | None = None,
+        *,
+        fresh: bool = False,
+        deep: frozenset[int] = frozenset(),
+    ) -> _Run:
         """The episode of ``plan``, resumed from ``base``'s snapshot at the first changed epoch.
 
-        ``fresh``: on a new ``reset(seed)`` env instead, without snapshots and not counted in
-        the search's budget (the cost a plan is reported with: a resumed copy agrees only to
-        ~1e-11, its arrays' summation order changed).
+        ``deep``: the possessions of ``plan`` done with the deep recipe. ``fresh``: on a new
+        ``reset(seed)`` env instead, without snapshots and not counted in the search's budget
+        (the cost a plan is reported with: a resumed copy agrees only to ~1e-11, its arrays'
+        summation order changed).
+
+        Raises:
+            ValueError: deep possessions outside ``plan``, or without a deep recipe.
         """
+        deep = frozenset(deep)
+        if deep and (self.deep_work_deviation_mm is None or not deep <= plan):
+            raise ValueError(
+                f"deep possessions {sorted(deep)} need a deep recipe (deep_work_deviation_mm = "
+                f"{self.deep_work_deviation_mm}) and must be in the plan {sorted(plan)}"
+            )
         start = 0
         if base is not None and not fresh:
-            changed = plan.symmetric_difference(base.plan)
+            changed = plan.symmetric_difference(base.plan) | deep.symmetric_difference(base.deep)
             start = min(min(changed, default=len(base.snapshots)), len(base.snapshots) - 1)
-        out = _Run(plan)
+        out = _Run(plan, deep)
         cost = 0.0
         if fresh:
             env = self.env_spec.make().unwrapped
@@ -133,7 +160,7 @@ class TimedEpisode:
             if not fresh:
                 out.snapshots.append(copy.deepcopy((env, obs)))
                 out.cost_before.append(cost)
-            action = self._action(env, obs, k in plan)
+            action = self._action(env, obs, k in plan, k in deep)
             if action[0] == CAMPAIGN_POSSESSION:
                 out.possessions.append(k)
             obs, _, terminated, truncated, info = env.step(action)
@@ -149,9 +176,9 @@ class TimedEpisode:
             self.epochs_run += k - start
         return out
 
-    def fresh_cost(self, plan: frozenset[int]) -> float:
+    def fresh_cost(self, plan: frozenset[int], deep: frozenset[int] = frozenset()) -> float:
         """The plan's cost on a fresh ``reset(seed)`` episode (no snapshot)."""
-        return self.run(plan, fresh=True).cost
+        return self.run(plan, fresh=True, deep=deep).cost
 
 
 def rule_epochs(
@@ -168,18 +195,35 @@ def rule_epochs(
     return record["possession_epochs"], record["total_cost"]
 
 
-def _neighbours(plan: frozenset[int], n_epochs: int, add_every: int) -> Iterator[frozenset[int]]:
-    """Plans one move away: a possession left out, moved by :data:`SHIFTS`, one added."""
+Moves = Iterator[tuple[frozenset[int], frozenset[int]]]
+
+
+def _moves(
+    plan: frozenset[int], deep: frozenset[int], n_epochs: int, add_every: int, toggle: bool
+) -> Moves:
+    """Plans ``(epochs, deep epochs)`` one move away, in the order tried.
+
+    A possession left out, its recipe toggled (``toggle``), moved by :data:`SHIFTS` (keeping
+    its recipe), one added (the rule's recipe).
+    """
     for k in sorted(plan):
-        yield plan - {k}
+        yield plan - {k}, deep - {k}
+    if toggle:
+        for k in sorted(plan):
+            yield plan, deep ^ {k}
     for shift in SHIFTS:
         for k in sorted(plan):
             moved = k + shift
             if 0 <= moved < n_epochs and moved not in plan:
-                yield (plan - {k}) | {moved}
+                yield (plan - {k}) | {moved}, (deep - {k}) | ({moved} if k in deep else set())
     for k in range(0, n_epochs, add_every):
         if k not in plan:
-            yield plan | {k}
+            yield plan | {k}, deep
+
+
+def _neighbours(plan: frozenset[int], n_epochs: int, add_every: int) -> Iterator[frozenset[int]]:
+    """Plans one move away: a possession left out, moved by :data:`SHIFTS`, one added."""
+    return (p for p, _ in _moves(plan, frozenset(), n_epochs, add_every, toggle=False))
 
 
 def hindsight_search(
@@ -188,6 +232,7 @@ def hindsight_search(
     *,
     max_episodes: int = 60,
     add_every: int = 4,
+    start_deep: Sequence[int] = (),
     progress: Callable[[int, float], Any] | None = None,
 ) -> dict[str, Any]:
     """The cheapest plan found by first-improvement local search from ``start``.
@@ -197,13 +242,16 @@ def hindsight_search(
         start: possession epochs to start from (the tuned rule's on this episode).
         max_episodes: episodes (full or resumed) the search may run, the start's included.
         add_every: a possession may be added at every this-many-th epoch (0, k, 2k, …).
+        start_deep: the start's possessions done with the deep recipe. Where the episode has a
+            deep recipe, the search also toggles each possession's recipe.
         progress: ``progress(episodes_run, best_cost)`` after every episode.
 
     Returns:
-        ``start`` (epochs, cost, safety_end), ``best`` (epochs, cost as run in the search,
-        ``fresh_cost`` from a new ``reset``, safety_end), ``moves`` (accepted plans in
-        order), ``episodes_run``, ``epoch_steps_run`` (env steps run, the resumes' shared
-        prefixes not counted), ``converged`` (no neighbour cheaper), ``wall_s``.
+        ``start`` (epochs, deep_epochs, cost, safety_end), ``best`` (epochs, deep_epochs,
+        cost as run in the search, ``fresh_cost`` from a new ``reset``, safety_end),
+        ``moves`` (accepted plans in order), ``episodes_run``, ``epoch_steps_run`` (env
+        steps run, the resumes' shared prefixes not counted), ``converged`` (no neighbour
+        cheaper), ``wall_s``.
 
     Raises:
         ValueError: ``max_episodes`` < 1, ``add_every`` < 1, or a start epoch out of range.
@@ -216,20 +264,27 @@ def hindsight_search(
     t0 = time.perf_counter()
     runs0, epochs0 = episode.episodes_run, episode.epochs_run
     budget = runs0 + max_episodes
-    best = episode.run(frozenset(start))
+    toggle = episode.deep_work_deviation_mm is not None
+    best = episode.run(frozenset(start), deep=frozenset(start_deep))
     first = best
     moves: list[dict[str, Any]] = []
     converged = False
     while episode.episodes_run < budget:
-        for plan in _neighbours(best.plan, episode.n_epochs, add_every):
+        for plan, deep in _moves(best.plan, best.deep, episode.n_epochs, add_every, toggle):
             if episode.episodes_run >= budget:
                 break
-            trial = episode.run(plan, base=best)
+            trial = episode.run(plan, base=best, deep=deep)
             if progress is not None:
                 progress(episode.episodes_run - runs0, min(best.cost, trial.cost))
             if trial.cost < best.cost:
                 best = trial
-                moves.append({"epochs": sorted(best.plan), "cost": best.cost})
+                moves.append(
+                    {
+                        "epochs": sorted(best.plan),
+                        "deep_epochs": sorted(best.deep),
+                        "cost": best.cost,
+                    }
+                )
                 break
         else:
             converged = True
@@ -237,14 +292,16 @@ def hindsight_search(
     return {
         "start": {
             "epochs": sorted(first.plan),
+            "deep_epochs": sorted(first.deep),
             "cost": first.cost,
             "safety_end": first.safety_end,
         },
         "best": {
             "epochs": sorted(best.plan),
+            "deep_epochs": sorted(best.deep),
             "possessions": best.possessions,
             "cost": best.cost,
-            "fresh_cost": episode.fresh_cost(best.plan),
+            "fresh_cost": episode.fresh_cost(best.plan, best.deep),
             "safety_end": best.safety_end,
         },
         "moves": moves,
@@ -253,96 +310,3 @@ def hindsight_search(
         "converged": converged,
         "wall_s": time.perf_counter() - t0,
     }
-
-
-# --------------------------------------------------------------------------------------------
-# Shared by the per-seed reference scripts (scripts/clairvoyant_v1.py, scripts/hindsight_v1.py)
-# --------------------------------------------------------------------------------------------
-
-
-def _limited(job: tuple[Callable[..., Any], tuple]) -> Any:
-    from threadpoolctl import threadpool_limits  # noqa: PLC0415
-
-    fn, args = job
-    with threadpool_limits(1):  # one BLAS thread per worker: workers share the cores
-        return fn(*args)
-
-
-def map_seeds(
-    fn: Callable[..., dict[str, Any]],
-    tasks: Sequence[tuple],
-    workers: int,
-    report: Callable[[dict[str, Any]], Any] | None = None,
-) -> list[dict[str, Any]]:
-    """``fn(*task)`` for every task (one seed each), in ``workers`` spawned processes.
-
-    ``fn`` must be importable by a spawned process (a module's or a script's top level);
-    ``report(result)`` runs as each one finishes (in completion order); a progress bar
-    shows on a terminal.
-    """
-    import sys  # noqa: PLC0415
-
-    from tqdm import tqdm  # noqa: PLC0415
-
-    jobs = [(fn, tuple(t)) for t in tasks]
-    results: list[dict[str, Any]] = []
-    with tqdm(total=len(jobs), desc="seeds", disable=not sys.stderr.isatty()) as bar:
-        if workers <= 1:
-            done: Iterator[Any] = map(_limited, jobs)
-            pool = None
-        else:
-            import multiprocessing as mp  # noqa: PLC0415
-
-            pool = mp.get_context("spawn").Pool(workers)
-            done = pool.imap_unordered(_limited, jobs)
-        try:
-            for res in done:
-                results.append(res)
-                bar.update()
-                if report is not None:
-                    report(res)
-        finally:
-            if pool is not None:
-                pool.close()
-                pool.join()
-    return results
-
-
-def plot_savings(
-    seeds: Sequence[int],
-    reference_costs: Sequence[float],
-    costs: Sequence[float],
-    title: str,
-    path: Any,
-    xlabel: str = "seed",
-) -> None:
-    """Bar plot (PNG) of each seed's saving ``1 − cost / reference`` in %.
-
-    With the mean saving (of the mean costs) and issue 11's 10 % goal as lines.
-    """
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    ref, cost = np.asarray(reference_costs, float), np.asarray(costs, float)
-    saving = 100.0 * (ref - cost) / ref
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.bar([str(s) for s in seeds], saving, color="tab:blue")
-    ax.axhline(100.0 * (1.0 - cost.mean() / ref.mean()), color="k", ls="--", label="mean")
-    ax.axhline(10.0, color="tab:red", ls=":", label="issue 11 goal (10 %)")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("saving vs tuned rule [%]")
-    ax.set_title(title)
-    ax.tick_params(axis="x", labelrotation=45)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def ci_text(paired: dict[str, Any]) -> str:
-    """The t-interval of a :meth:`agents.stats.PairedSummary.to_json` as text."""
-    if paired["low"] is None:
-        return "undefined for one seed"
-    return f"{paired['low']:.0f} … {paired['high']:.0f}"

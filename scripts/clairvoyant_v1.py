@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from agents.headroom import EnvSpecV1, grid_plans, run_plans
-from agents.hindsight import ci_text, map_seeds, plot_savings
 from agents.rule_search import SEARCH_SPACES_V1, TUNED_CONDITION_V1, coordinate_search
+from agents.seed_runs import ci_text, map_seeds, plot_savings
 from agents.seeds import check_training_seeds, training_seeds
 from agents.stats import paired_difference
 from track_env.io.results import atomic_write_json, git_commit

@@ -19,9 +19,18 @@ whose start, recipe, env and budget equal DIR's takes DIR's result instead of re
 The summary then also reports ``best_known``: per seed the cheaper of the two runs' plans
 (both are open-loop plans with the same recipe on the same episode), against this run's rule.
 
+``--deep-mm MM`` adds the residual learner's other choice to the search: a possession may also
+use the deep recipe (lift + re-shim where the deviation exceeds MM, instead of the rule's
+threshold), and each possession's recipe may be toggled. ``--start-from DIR`` starts each
+seed from DIR's best plan instead of the rule's epochs (e.g. the timing search's, so that the
+budget goes to the new moves); savings are still against this run's rule.
+
     python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 40 min
     python scripts/hindsight_v1.py --rule condition_horizon --seeds 20 --first-seed 0 \
         --workers 2 --reuse results/hindsight_v1 --out results/hindsight_horizon_v1
+    python scripts/hindsight_v1.py --rule condition_horizon --seeds 20 --first-seed 0 \
+        --workers 2 --deep-mm 1.5 --start-from results/hindsight_horizon_v1 \
+        --out results/hindsight_horizon_deep_v1
 """
 
 from __future__ import annotations
@@ -34,15 +43,8 @@ from typing import Any
 import numpy as np
 
 from agents.headroom import EnvSpecV1
-from agents.hindsight import (
-    RECIPE_KINDS,
-    TimedEpisode,
-    ci_text,
-    hindsight_search,
-    map_seeds,
-    plot_savings,
-    rule_epochs,
-)
+from agents.hindsight import RECIPE_KINDS, TimedEpisode, hindsight_search, rule_epochs
+from agents.seed_runs import ci_text, map_seeds, plot_savings
 from agents.seeds import EVAL_SEED_START
 from agents.stats import paired_difference
 from agents.tune_v1 import load_tuned_rules_v1
@@ -62,36 +64,60 @@ def _reusable(reuse: Path | None, seed: int, search: dict[str, Any], epochs: lis
         summary["env"] == search["env"]
         and summary["max_episodes"] == search["max_episodes"]
         and _recipe(summary["rule"]["params"]) == _recipe(search["rule"]["params"])
+        and summary.get("deep_work_deviation_mm") == search["deep_work_deviation_mm"]
+        and summary.get("start_from") is None
+        and search["start_from"] is None
     )
     result = json.loads((reuse / "seeds" / f"seed_{seed}.json").read_text(encoding="utf-8"))
     return result if same and result["rule_epochs"] == epochs else None
+
+
+SEARCH_KEYS = ("rule", "deep_work_deviation_mm", "start_from")
+"""What a seed file's search must share with this run's to be resumed (older files lack the
+last two: no deep recipe, the rule's start)."""
 
 
 def search_seed(seed: int, out: Path, search: dict[str, Any], reuse: Path | None) -> dict:
     """One episode's hindsight search from the tuned rule's possessions; written to ``seeds/``.
 
     ``search``: ``env`` (an :class:`EnvSpecV1`'s key), ``rule`` (kind, params),
-    ``max_episodes``.
+    ``max_episodes``, ``deep_work_deviation_mm`` (or None), ``start_from`` (a folder or None).
     """
     path = out / "seeds" / f"seed_{seed}.json"
     if path.exists():
         done = json.loads(path.read_text(encoding="utf-8"))
-        if done.get("rule", search["rule"]) != search["rule"]:
+        differ = [
+            k for k in SEARCH_KEYS if done.get(k, search[k] if k == "rule" else None) != search[k]
+        ]
+        if differ:
             raise ValueError(
-                f"{path}: searched from rule {done['rule']['kind']} with other parameters "
-                f"than --rule {search['rule']['kind']}; use another --out"
+                f"{path}: searched with other {', '.join(differ)} (rule {done['rule']['kind']}) "
+                f"than this run (--rule {search['rule']['kind']}); use another --out"
             )
         return done
     spec = EnvSpecV1(**{k: search["env"][k] for k in ("env_id", "horizon_years")})
     rule = search["rule"]
     epochs, rule_cost = rule_epochs(spec, seed, rule["params"], rule["kind"])
+    start, start_deep = epochs, []
+    if search["start_from"] is not None:
+        other = json.loads((Path(search["start_from"]) / "seeds" / path.name).read_text("utf-8"))
+        start, start_deep = other["best"]["epochs"], other["best"].get("deep_epochs", [])
     result = _reusable(reuse, seed, search, epochs)
     if result is None:
-        episode = TimedEpisode(spec, seed, *_recipe(rule["params"]))
-        result = hindsight_search(episode, epochs, max_episodes=search["max_episodes"])
+        deep_mm = search["deep_work_deviation_mm"]
+        episode = TimedEpisode(spec, seed, *_recipe(rule["params"]), deep_mm)
+        result = hindsight_search(
+            episode, start, start_deep=start_deep, max_episodes=search["max_episodes"]
+        )
     else:
         result = {**result, "reused_from": str(reuse / "seeds" / path.name)}
-    result = {**result, "seed": seed, "rule": rule, "rule_cost": rule_cost, "rule_epochs": epochs}
+    result = {
+        **result,
+        **{k: search[k] for k in SEARCH_KEYS},
+        "seed": seed,
+        "rule_cost": rule_cost,
+        "rule_epochs": epochs,
+    }
     atomic_write_json(path, result)
     return result
 
@@ -138,6 +164,7 @@ def summarise(results: list[dict[str, Any]], search: dict[str, Any], reuse: Path
                 "rule_epochs": r["rule_epochs"],
                 "best_cost": r["best"]["fresh_cost"],
                 "best_epochs": r["best"]["epochs"],
+                "best_deep_epochs": r["best"].get("deep_epochs", []),
                 "converged": r["converged"],
                 "reused": "reused_from" in r,
             }
@@ -159,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         "--tuned", type=Path, default=Path("agents/zoo/tuned_rules_v1.json"), help="its params"
     )
     parser.add_argument("--reuse", type=Path, default=None, help="an earlier run's --out")
+    parser.add_argument("--deep-mm", type=float, default=None, help="deep recipe's threshold")
+    parser.add_argument("--start-from", type=Path, default=None, help="an earlier run's --out")
     parser.add_argument("--env-id", default="TrackMaintenanceFast-v1")
     parser.add_argument("--horizon-years", type=float, default=None, help="shorter episodes")
     parser.add_argument("--out", type=Path, default=Path("results/hindsight_v1"))
@@ -169,16 +198,35 @@ def main(argv: list[str] | None = None) -> int:
     tuned, _ = load_tuned_rules_v1(args.tuned)
     if args.rule not in tuned:
         parser.error(f"--tuned {args.tuned}: no entry for rule {args.rule!r} (has {sorted(tuned)})")
-    if args.reuse is not None and not (args.reuse / "hindsight.json").is_file():
-        parser.error(f"--reuse {args.reuse}: no hindsight.json there")
+    for name, folder in (("--reuse", args.reuse), ("--start-from", args.start_from)):
+        if folder is not None and not (folder / "hindsight.json").is_file():
+            parser.error(f"{name} {folder}: no hindsight.json there")
+    if args.deep_mm is not None and not 0.0 <= args.deep_mm < tuned[args.rule]["work_deviation_mm"]:
+        parser.error(
+            f"--deep-mm {args.deep_mm}: must be in [0, {tuned[args.rule]['work_deviation_mm']}) "
+            "mm, below the rule's own lift + re-shim threshold"
+        )
     spec = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
     search = {
         "env": json.loads(spec.key()),
         "rule": {"kind": args.rule, "params": tuned[args.rule]},
         "max_episodes": args.max_episodes,
+        "deep_work_deviation_mm": args.deep_mm,
+        "start_from": None if args.start_from is None else str(args.start_from),
     }
-    (args.out / "seeds").mkdir(parents=True, exist_ok=True)
+    if args.start_from is not None:
+        other = json.loads((args.start_from / "hindsight.json").read_text(encoding="utf-8"))
+        if other["env"] != search["env"] or other["rule"]["kind"] != args.rule:
+            parser.error(
+                f"--start-from {args.start_from}: searched on {other['env']['env_id']} from "
+                f"{other['rule']['kind']}, not on {args.env_id} from {args.rule}"
+            )
     seeds = range(args.first_seed, args.first_seed + args.seeds)
+    if args.start_from is not None:
+        missing = [s for s in seeds if not (args.start_from / "seeds" / f"seed_{s}.json").is_file()]
+        if missing:
+            parser.error(f"--start-from {args.start_from}: no search for seeds {missing}")
+    (args.out / "seeds").mkdir(parents=True, exist_ok=True)
     tasks = [(s, args.out, search, args.reuse) for s in seeds]
     results = map_seeds(
         search_seed,
@@ -187,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         lambda r: print(
             f"seed {r['seed']}: rule {r['rule_cost']:.0f} at {r['rule_epochs']}, "
             f"hindsight {r['best']['fresh_cost']:.0f} at {r['best']['epochs']} "
+            f"(deep at {r['best'].get('deep_epochs', [])}) "
             f"({r['episodes_run']} episodes, {r['wall_s']:.0f} s)",
             flush=True,
         ),

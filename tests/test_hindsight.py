@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from agents.headroom import EnvSpecV1
-from agents.hindsight import TimedEpisode, _neighbours, hindsight_search, rule_epochs
+from agents.hindsight import TimedEpisode, _moves, _neighbours, hindsight_search, rule_epochs
 from agents.obs_v1 import view_observation
 from agents.rule_search import TUNED_CONDITION_V1
-from agents.rules_v1 import CAMPAIGN_NONE, ConditionRuleV1, possession_action
+from agents.rules_v1 import CAMPAIGN_NONE, SEG_LIFT_RESHIM, ConditionRuleV1, possession_action
 from tests.test_rules_v1 import obs
 
 SPEC = EnvSpecV1(env_id="TrackMaintenanceFast-v1", horizon_years=2.0)  # 4 epochs
@@ -38,13 +38,30 @@ def test_neighbours_leave_out_move_and_add():
     assert frozenset({2, 5}) not in plans and len(plans) == len(set(plans))  # no collisions
 
 
+def test_moves_toggle_the_recipe_and_moved_possessions_keep_theirs():
+    plan, deep = frozenset({2, 5}), frozenset({5})
+    moves = list(_moves(plan, deep, 8, 4, toggle=True))
+    assert moves[:4] == [
+        (frozenset({5}), frozenset({5})),  # left out, the deep one stays deep
+        (frozenset({2}), frozenset()),
+        (plan, frozenset({2, 5})),  # then each recipe toggled
+        (plan, frozenset()),
+    ]
+    assert (frozenset({2, 6}), frozenset({6})) in moves  # moved, still deep
+    assert (frozenset({3, 5}), frozenset({5})) in moves
+    assert (frozenset({0, 2, 5}), deep) in moves  # added with the rule's recipe
+    assert all(d <= p for p, d in moves) and len(moves) == len(set(moves))
+    without = [p for p, _ in _moves(plan, frozenset(), 8, 4, toggle=False)]
+    assert without == list(_neighbours(plan, 8, 4))
+
+
 @pytest.mark.slow
 def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
     # a rule that possesses at once (ride trigger 0), then waits a year
     params = {**TUNED_CONDITION_V1, "trigger_ride_index": 0.0, "cooldown_years": 1.0}
     epochs, rule_cost = rule_epochs(SPEC, 7, params)
     assert epochs == [0, 2]
-    episode = TimedEpisode(SPEC, 7, params["work_deviation_mm"], params["work_gap_mm"])
+    episode = TimedEpisode(SPEC, 7, params["work_deviation_mm"], params["work_gap_mm"], 1.5)
     assert episode.n_epochs == 4
     run = episode.run(frozenset(epochs))
     assert run.cost == pytest.approx(rule_cost, rel=1e-9)
@@ -53,6 +70,14 @@ def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
     assert episode.epochs_run == 4 + 2
     assert later.cost == pytest.approx(episode.fresh_cost(frozenset({0, 3})), rel=1e-9)
     assert later.cost != pytest.approx(run.cost, rel=1e-6)
+    # the deep recipe lifts more segments at t = 0; resumed at epoch 2 it agrees with a fresh run
+    env, obs0 = run.snapshots[0]
+    lifted = [(episode._action(env, obs0, True, d)[1:] == SEG_LIFT_RESHIM).sum() for d in (0, 1)]
+    assert lifted[1] > lifted[0], lifted
+    deep2 = episode.run(frozenset(epochs), base=run, deep=frozenset({2}))
+    assert deep2.cost == pytest.approx(episode.fresh_cost(frozenset(epochs), frozenset({2})))
+    with pytest.raises(ValueError, match="must be in the plan"):
+        episode.run(frozenset({0}), deep=frozenset({2}))
 
     result = hindsight_search(episode, epochs, max_episodes=3)
     assert result["start"]["cost"] == pytest.approx(rule_cost, rel=1e-9)
@@ -102,8 +127,19 @@ def test_script_writes_the_summary_resumes_and_reuses(repo_root, tmp_path, capsy
     assert two["per_seed"][0]["best_cost"] == row["best_cost"]
     assert two["best_known"]["mean_cost"] == pytest.approx(row["best_cost"])
     # a folder searched from one rule is not resumed for another
-    with pytest.raises(ValueError, match="searched from rule condition"):
+    with pytest.raises(ValueError, match=r"other rule \(rule condition\)"):
         script.main([*argv, "--out", str(tmp_path), "--rule", "condition_horizon"])
+    # from the first folder's best plan, with the deep recipe: never costlier than that plan
+    deep = tmp_path / "deep"
+    assert (
+        script.main([*argv, "--out", str(deep), "--start-from", str(tmp_path), "--deep-mm", "1.5"])
+        == 0
+    )
+    with_deep = json.loads((deep / "hindsight.json").read_text())
+    assert with_deep["deep_work_deviation_mm"] == 1.5
+    assert with_deep["per_seed"][0]["best_cost"] <= row["best_cost"] * (1 + 1e-9)
+    with pytest.raises(ValueError, match="other deep_work_deviation_mm"):  # not resumed so
+        script.main([*argv, "--out", str(deep), "--start-from", str(tmp_path)])
     # the horizon rule (3-year cutoff) does not possess in a 1-year episode: its own search
     third = tmp_path / "third"
     assert script.main([*argv, "--out", str(third), "--rule", "condition_horizon"]) == 0
