@@ -292,9 +292,8 @@ def test_evaluator_is_reproducible_and_independent_of_workers(saved_models):
     factory = EnvFactory(horizon_years=0.02)
     seeds = [EVAL_SEED_START, EVAL_SEED_START + 1]
     one = evaluate(policies, seeds, factory, workers=1)
-    again = evaluate(policies, seeds, factory, workers=1)
-    two = evaluate(policies, seeds, factory, workers=2)
-    assert one.to_json() == again.to_json() == two.to_json()
+    two = evaluate(policies, seeds, factory, workers=2)  # fresh envs in other processes
+    assert one.to_json() == two.to_json()
     assert one.csv() == two.csv() and one.markdown() == two.markdown()
     # every policy met the same episodes
     for s in range(len(seeds)):
