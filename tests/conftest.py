@@ -7,11 +7,18 @@ a cached system (its public API is read-only: conditions are new objects).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
 
 import pytest
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one thread per worker: the workers already fill the cores, and BLAS, OpenMP (torch) and
+    # numba threads on top of them only contend (set before numpy and torch are imported)
+    for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
