@@ -55,12 +55,10 @@ def _recipe(params: dict[str, Any]) -> tuple[float, float | None]:
     return params["work_deviation_mm"], params["work_gap_mm"]
 
 
-def _reusable(reuse: Path | None, seed: int, search: dict[str, Any], epochs: list[int]) -> Any:
-    """DIR's result for ``seed`` if its search was this one's (start, recipe, env, budget)."""
-    if reuse is None or not (reuse / "seeds" / f"seed_{seed}.json").is_file():
-        return None
+def _same_search(reuse: Path, search: dict[str, Any]) -> bool:
+    """Whether ``reuse``'s run searched as this one does (env, budget, recipe, from the rule)."""
     summary = json.loads((reuse / "hindsight.json").read_text(encoding="utf-8"))
-    same = (
+    return (
         summary["env"] == search["env"]
         and summary["max_episodes"] == search["max_episodes"]
         and _recipe(summary["rule"]["params"]) == _recipe(search["rule"]["params"])
@@ -68,8 +66,18 @@ def _reusable(reuse: Path | None, seed: int, search: dict[str, Any], epochs: lis
         and summary.get("start_from") is None
         and search["start_from"] is None
     )
-    result = json.loads((reuse / "seeds" / f"seed_{seed}.json").read_text(encoding="utf-8"))
-    return result if same and result["rule_epochs"] == epochs else None
+
+
+def _reusable(reuse: Path | None, seed: int, epochs: list[int]) -> Any:
+    """``reuse``'s result for ``seed`` if it started from the same epochs.
+
+    ``reuse``: a run that :func:`_same_search` accepted, or None.
+    """
+    path = None if reuse is None else reuse / "seeds" / f"seed_{seed}.json"
+    if path is None or not path.is_file():
+        return None
+    result = json.loads(path.read_text(encoding="utf-8"))
+    return result if result["rule_epochs"] == epochs else None
 
 
 SEARCH_KEYS = ("rule", "deep_work_deviation_mm", "start_from")
@@ -102,7 +110,7 @@ def search_seed(seed: int, out: Path, search: dict[str, Any], reuse: Path | None
     if search["start_from"] is not None:
         other = json.loads((Path(search["start_from"]) / "seeds" / path.name).read_text("utf-8"))
         start, start_deep = other["best"]["epochs"], other["best"].get("deep_epochs", [])
-    result = _reusable(reuse, seed, search, epochs)
+    result = _reusable(reuse, seed, epochs)
     if result is None:
         deep_mm = search["deep_work_deviation_mm"]
         episode = TimedEpisode(spec, seed, *_recipe(rule["params"]), deep_mm)
@@ -227,7 +235,9 @@ def main(argv: list[str] | None = None) -> int:
         if missing:
             parser.error(f"--start-from {args.start_from}: no search for seeds {missing}")
     (args.out / "seeds").mkdir(parents=True, exist_ok=True)
-    tasks = [(s, args.out, search, args.reuse) for s in seeds]
+    # a run that searched otherwise still gives its plans to best_known, but no results
+    reuse = args.reuse if args.reuse is not None and _same_search(args.reuse, search) else None
+    tasks = [(s, args.out, search, reuse) for s in seeds]
     results = map_seeds(
         search_seed,
         tasks,
