@@ -8,7 +8,8 @@
   the held-out seeds of :func:`agents.seeds.validation_seeds`, re-seeded before every
   evaluation so that all evaluations score the same episodes; a new best saves
   ``best_model.zip`` and (:class:`SaveVecNormalize`) its statistics; :class:`EvalLog` logs it;
-* :class:`Progress`: one log line every ``log_freq`` steps.
+* :class:`Progress`: one log line every ``log_freq`` steps;
+* :class:`CriticPrefit` while the run is within its first ``critic_prefit_steps`` steps.
 
 Frequencies in the config count environment steps of all workers together; SB3 counts calls
 (one per vectorised step), hence the division by ``n_envs``.
@@ -30,6 +31,7 @@ from agents.run_folder import BEST_VECNORMALIZE, CHECKPOINT_DIR, CHECKPOINT_PREF
 from agents.seeds import VALIDATION_SEED_BASE
 
 __all__ = [
+    "CriticPrefit",
     "EvalLog",
     "Progress",
     "SaveVecNormalize",
@@ -107,6 +109,42 @@ class Progress(BaseCallback):
                 rate,
                 ret,
             )
+        return True
+
+
+class CriticPrefit(BaseCallback):
+    """Freeze the actor for the updates on the first ``steps`` environment steps.
+
+    Only the value function learns meanwhile, on the returns of the policy the run starts
+    with. A policy that starts where it should stay (a rule, cloned or wrapped) otherwise
+    takes its first steps on the advantages of an untrained critic, which are noise. Frozen
+    are all policy parameters except the critic's own layers (``mlp_extractor.value_net``,
+    ``value_net``): Adam skips a parameter without a gradient, so the actor's weights and
+    optimiser state stay as they were. The test is on the model's step count before each
+    update, so a resumed run freezes exactly the updates a fresh one would.
+
+    Args:
+        steps: environment steps (all workers) of the pre-fit.
+    """
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = int(steps)
+
+    def _actor_parameters(self) -> list[Any]:
+        policy = self.model.policy
+        critic = {id(p) for p in policy.value_net.parameters()}
+        critic |= {id(p) for p in policy.mlp_extractor.value_net.parameters()}
+        return [p for p in policy.parameters() if id(p) not in critic]
+
+    def _on_rollout_end(self) -> None:
+        # called after a rollout and before the update on it: num_timesteps counts that rollout
+        frozen = self.model.num_timesteps <= self.steps
+        for p in self._actor_parameters():
+            p.requires_grad_(not frozen)
+        self.logger.record("train/actor_frozen", float(frozen))
+
+    def _on_step(self) -> bool:
         return True
 
 
@@ -191,7 +229,8 @@ def make_callbacks(
         resumed_at: the checkpoint's timestep count (0 for a fresh run).
 
     Returns:
-        Checkpoints, validation and progress callbacks, as the config turns them on.
+        Checkpoints, validation, progress and critic pre-fit callbacks, as the config turns
+        them on.
     """
     callbacks: list[BaseCallback] = []
     if cfg.checkpoint_freq > 0:
@@ -222,4 +261,6 @@ def make_callbacks(
         callbacks.append(eval_cb)
     if cfg.log_freq > 0:
         callbacks.append(Progress(cfg.log_freq, total))
+    if cfg.critic_prefit_steps > 0:
+        callbacks.append(CriticPrefit(cfg.critic_prefit_steps))
     return callbacks

@@ -27,6 +27,10 @@ strings). Keys:
 * ``eval_freq``, ``checkpoint_freq``, ``log_freq`` in environment steps (all workers
   together; 0 turns evaluation / checkpoints / progress lines off), ``n_eval_episodes``,
   ``n_eval_envs`` (``null``: ``min(n_eval_episodes, n_envs)``).
+* ``critic_prefit_steps`` (default 0): environment steps at the start of training during
+  which only the critic learns, the actor's weights frozen
+  (:class:`agents.callbacks.CriticPrefit`); for a policy that starts where it should stay
+  until the advantages mean something (a warm start, a residual learner).
 * ``warm_start``: null or a cloning block (:mod:`agents.warm_start_config`). Integer keys
   accept integral floats (``n_timesteps: 2.0e5``), as RL Zoo files write them.
 
@@ -125,6 +129,9 @@ class AgentConfig(Validated):
     n_eval_envs: int | None = _int_field("", 1, 1000, "evaluation workers", default=None)
     checkpoint_freq: int = _int_field("step", 0, None, "between checkpoints", default=20_000)
     log_freq: int = _int_field("step", 0, None, "between progress lines", default=2_000)
+    critic_prefit_steps: int = _int_field(
+        "step", 0, None, "at the start with the actor frozen", default=0
+    )
     # algorithm arguments: None = the algorithm's default
     learning_rate: float | None = param(
         "", "Adam step size", default=None, lo=0, hi=1, lo_open=True

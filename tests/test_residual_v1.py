@@ -204,3 +204,14 @@ def test_shipped_residual_config_is_valid():
     assert cfg.algo == "maskable_ppo" and cfg.residual["rule"] == "condition_horizon"
     spec = residual_from_config(cfg.residual, 30.0, cfg.algo, cfg.env_id, cfg.env_kwargs)
     assert spec.build_rule().end_cutoff_years >= 0.0
+
+
+def test_shipped_horizon_residual_config_wraps_the_best_tuned_rule():
+    from agents.tune_v1 import load_tuned_rules_v1  # noqa: PLC0415
+
+    cfg = load_agent_config("residual_ppo_v1_horizon")
+    spec = residual_from_config(cfg.residual, 30.0, cfg.algo, cfg.env_id, cfg.env_kwargs)
+    rules, _ = load_tuned_rules_v1("agents/zoo/tuned_rules_v1.json")
+    assert spec.rule == "condition_horizon"
+    assert spec.params == rules["condition_horizon"]
+    assert 0 < cfg.critic_prefit_steps < cfg.n_timesteps
