@@ -8,10 +8,10 @@ plans "a possession at these decision epochs, the tuned rule's recipe at each"
 which the tuned rule possessed on that episode; the search knows the whole episode (hidden
 traffic, settlement events, measurement noise), so its result is a clairvoyant reference,
 not a policy. Local search, first improvement: every neighbour of the current plan (a
-possession left out, moved by a few epochs, one added; with a deep recipe given, also one
-possession's recipe toggled between the rule's and the deep one) is run; the first that is
-cheaper is taken and the neighbours are generated again, until none is cheaper or the budget is
-spent.
+possession left out, moved by a few epochs, one added; with other recipes given
+(:mod:`agents.hindsight_recipes`: deep, shallow, re-shim only, grout only), also one
+possession's recipe changed to each other one) is run; the first that is cheaper is taken and
+the neighbours are generated again, until none is cheaper or the budget is spent.
 
 A neighbour shares the episode up to its first changed epoch with the current plan; the
 runner keeps a snapshot (deep copy) of the env at every epoch of the current plan's episode
@@ -34,10 +34,11 @@ from typing import Any
 import numpy as np
 
 from agents.headroom import COST_TERMS, EnvSpecV1, Plan, run_episode
+from agents.hindsight_recipes import Recipe, recipe_list
 from agents.obs_v1 import apply_masks_v1, view_observation
 from agents.rules_v1 import CAMPAIGN_POSSESSION, possession_action
 
-__all__ = ["RECIPE_KINDS", "SHIFTS", "TimedEpisode", "hindsight_search", "rule_epochs"]
+__all__ = ["RECIPE_KINDS", "SHIFTS", "TimedEpisode", "Work", "hindsight_search", "rule_epochs"]
 
 RECIPE_KINDS = ("condition", "condition_horizon")
 """Rules whose possessions use :func:`agents.rules_v1.possession_action`'s recipe (the
@@ -46,6 +47,11 @@ horizon rule only decides *when*; its recipe is the condition rule's)."""
 SHIFTS = (1, 2, 4, -1, -2, -4)
 """Epochs a possession is moved by, in the order tried (later first: a deferred possession
 is the commonest saving) [A]."""
+
+
+Work = dict[int, int]
+"""The possessions of a plan with another recipe than the rule's: epoch → index into the
+episode's :attr:`TimedEpisode.recipes` (an epoch left out: index 0, the rule's)."""
 
 
 def _step_cost(info: dict[str, Any]) -> float:
@@ -57,7 +63,7 @@ class _Run:
     """One episode of a plan: the env before each epoch it reached, and the costs so far."""
 
     plan: frozenset[int]
-    deep: frozenset[int] = frozenset()  # possessions with the deep recipe (a subset of plan)
+    work: Work = field(default_factory=dict)  # possessions with another recipe (keys in plan)
     snapshots: list[Any] = field(default_factory=list)  # (env, obs) before epoch k
     cost_before: list[float] = field(default_factory=list)  # cost of epochs < k
     cost: float = math.nan
@@ -74,7 +80,13 @@ class TimedEpisode:
         work_deviation_mm: the recipe's lift + re-shim threshold [mm] (the tuned rule's).
         work_gap_mm: the recipe's lift-on-inspected-gap threshold [mm].
         deep_work_deviation_mm: the deep recipe's lift + re-shim threshold [mm] (the residual
-            learner's ``deep`` choice), for the possessions a plan marks deep; ``None``: none.
+            learner's ``deep`` choice); ``None``: no deep recipe.
+        recipes: other recipes' names (:data:`agents.hindsight_recipes.MENU_NAMES`); ``deep``
+            is added first when its threshold is given and it is not named.
+
+    Attributes:
+        recipes: the :class:`~agents.hindsight_recipes.Recipe` list a plan's possessions
+            choose from; index 0 is the rule's.
     """
 
     def __init__(
@@ -84,10 +96,17 @@ class TimedEpisode:
         work_deviation_mm: float,
         work_gap_mm: float,
         deep_work_deviation_mm: float | None = None,
+        recipes: Sequence[str] = (),
     ) -> None:
         self.env_spec, self.seed = env_spec, int(seed)
         self.work_deviation_mm, self.work_gap_mm = float(work_deviation_mm), float(work_gap_mm)
         self.deep_work_deviation_mm = deep_work_deviation_mm
+        names = list(recipes)
+        if deep_work_deviation_mm is not None and "deep" not in names:
+            names.insert(0, "deep")
+        self.recipes: list[Recipe] = recipe_list(
+            self.work_deviation_mm, self.work_gap_mm, names, deep_work_deviation_mm
+        )
         env = env_spec.make().unwrapped
         obs, _ = env.reset(seed=self.seed)
         self._root = (env, obs)
@@ -108,10 +127,31 @@ class TimedEpisode:
         self.episodes_run = 0
         self.epochs_run = 0
 
-    def _action(self, env: Any, obs: Any, possess: bool, deep: bool) -> np.ndarray:
+    def work_of(self, names: dict[int | str, str]) -> Work:
+        """``{epoch: recipe name}`` (as result files store it) → :data:`Work`.
+
+        Raises:
+            ValueError: a name not among this episode's recipes.
+        """
+        index = {r.name: i for i, r in enumerate(self.recipes)}
+        bad = sorted({n for n in names.values() if n not in index})
+        if bad:
+            raise ValueError(f"recipes {bad} are not this search's ({sorted(index)})")
+        return {int(k): index[n] for k, n in names.items() if index[n] != 0}
+
+    def names_of(self, work: Work) -> dict[str, str]:
+        """:data:`Work` → ``{"epoch": recipe name}`` (JSON keys are strings)."""
+        return {str(k): self.recipes[i].name for k, i in sorted(work.items())}
+
+    def _action(self, env: Any, obs: Any, possess: bool, recipe: Recipe) -> np.ndarray:
         view, _ = view_observation(obs)
-        threshold = self.deep_work_deviation_mm if deep else self.work_deviation_mm
-        action = possession_action(view, np.array([possess]), threshold, self.work_gap_mm)
+        action = possession_action(
+            view,
+            np.array([possess]),
+            recipe.work_deviation_mm,
+            recipe.work_gap_mm,
+            recipe.deviating_choice,
+        )
         return apply_masks_v1(action, env.action_masks()[None, :])[0]
 
     def run(
@@ -120,29 +160,31 @@ class TimedEpisode:
         base: _Run | None = None,
         *,
         fresh: bool = False,
-        deep: frozenset[int] = frozenset(),
+        work: Work | None = None,
     ) -> _Run:
         """The episode of ``plan``, resumed from ``base``'s snapshot at the first changed epoch.
 
-        ``deep``: the possessions of ``plan`` done with the deep recipe. ``fresh``: on a new
-        ``reset(seed)`` env instead, without snapshots and not counted in the search's budget
-        (the cost a plan is reported with: a resumed copy agrees only to ~1e-11, its arrays'
-        summation order changed).
+        ``work``: the possessions of ``plan`` done with another recipe than the rule's.
+        ``fresh``: on a new ``reset(seed)`` env instead, without snapshots and not counted in
+        the search's budget (the cost a plan is reported with: a resumed copy agrees only to
+        ~1e-11, its arrays' summation order changed).
 
         Raises:
-            ValueError: deep possessions outside ``plan``, or without a deep recipe.
+            ValueError: ``work`` on epochs outside ``plan``, or an index with no recipe.
         """
-        deep = frozenset(deep)
-        if deep and (self.deep_work_deviation_mm is None or not deep <= plan):
+        work = {int(k): int(i) for k, i in (work or {}).items() if i != 0}
+        if not set(work) <= plan or not all(0 < i < len(self.recipes) for i in work.values()):
             raise ValueError(
-                f"deep possessions {sorted(deep)} need a deep recipe (deep_work_deviation_mm = "
-                f"{self.deep_work_deviation_mm}) and must be in the plan {sorted(plan)}"
+                f"work {work}: epochs must be in the plan {sorted(plan)}, recipe indices in "
+                f"1 … {len(self.recipes) - 1} (recipes {[r.name for r in self.recipes]})"
             )
         start = 0
         if base is not None and not fresh:
-            changed = plan.symmetric_difference(base.plan) | deep.symmetric_difference(base.deep)
+            changed = plan.symmetric_difference(base.plan) | {
+                k for k in set(work) | set(base.work) if work.get(k) != base.work.get(k)
+            }
             start = min(min(changed, default=len(base.snapshots)), len(base.snapshots) - 1)
-        out = _Run(plan, deep)
+        out = _Run(plan, work)
         cost = 0.0
         if fresh:
             env = self.env_spec.make().unwrapped
@@ -160,7 +202,7 @@ class TimedEpisode:
             if not fresh:
                 out.snapshots.append(copy.deepcopy((env, obs)))
                 out.cost_before.append(cost)
-            action = self._action(env, obs, k in plan, k in deep)
+            action = self._action(env, obs, k in plan, self.recipes[work.get(k, 0)])
             if action[0] == CAMPAIGN_POSSESSION:
                 out.possessions.append(k)
             obs, _, terminated, truncated, info = env.step(action)
@@ -176,9 +218,9 @@ class TimedEpisode:
             self.epochs_run += k - start
         return out
 
-    def fresh_cost(self, plan: frozenset[int], deep: frozenset[int] = frozenset()) -> float:
+    def fresh_cost(self, plan: frozenset[int], work: Work | None = None) -> float:
         """The plan's cost on a fresh ``reset(seed)`` episode (no snapshot)."""
-        return self.run(plan, fresh=True, deep=deep).cost
+        return self.run(plan, fresh=True, work=work).cost
 
 
 def rule_epochs(
@@ -195,35 +237,41 @@ def rule_epochs(
     return record["possession_epochs"], record["total_cost"]
 
 
-Moves = Iterator[tuple[frozenset[int], frozenset[int]]]
+Moves = Iterator[tuple[frozenset[int], Work]]
+
+
+def _without(work: Work, k: int) -> Work:
+    return {e: i for e, i in work.items() if e != k}
 
 
 def _moves(
-    plan: frozenset[int], deep: frozenset[int], n_epochs: int, add_every: int, toggle: bool
+    plan: frozenset[int], work: Work, n_epochs: int, add_every: int, n_recipes: int
 ) -> Moves:
-    """Plans ``(epochs, deep epochs)`` one move away, in the order tried.
+    """Plans ``(epochs, work)`` one move away, in the order tried.
 
-    A possession left out, its recipe toggled (``toggle``), moved by :data:`SHIFTS` (keeping
-    its recipe), one added (the rule's recipe).
+    A possession left out; its recipe changed to each other of the ``n_recipes`` (in index
+    order); moved by :data:`SHIFTS` (keeping its recipe); one added (the rule's recipe).
     """
     for k in sorted(plan):
-        yield plan - {k}, deep - {k}
-    if toggle:
-        for k in sorted(plan):
-            yield plan, deep ^ {k}
+        yield plan - {k}, _without(work, k)
+    for k in sorted(plan):
+        for r in range(n_recipes):
+            if r != work.get(k, 0):
+                yield plan, {**_without(work, k), **({k: r} if r else {})}
     for shift in SHIFTS:
         for k in sorted(plan):
             moved = k + shift
             if 0 <= moved < n_epochs and moved not in plan:
-                yield (plan - {k}) | {moved}, (deep - {k}) | ({moved} if k in deep else set())
+                kept = {moved: work[k]} if k in work else {}
+                yield (plan - {k}) | {moved}, {**_without(work, k), **kept}
     for k in range(0, n_epochs, add_every):
         if k not in plan:
-            yield plan | {k}, deep
+            yield plan | {k}, dict(work)
 
 
 def _neighbours(plan: frozenset[int], n_epochs: int, add_every: int) -> Iterator[frozenset[int]]:
     """Plans one move away: a possession left out, moved by :data:`SHIFTS`, one added."""
-    return (p for p, _ in _moves(plan, frozenset(), n_epochs, add_every, toggle=False))
+    return (p for p, _ in _moves(plan, {}, n_epochs, add_every, n_recipes=1))
 
 
 def hindsight_search(
@@ -232,7 +280,7 @@ def hindsight_search(
     *,
     max_episodes: int = 60,
     add_every: int = 4,
-    start_deep: Sequence[int] = (),
+    start_work: Work | None = None,
     progress: Callable[[int, float], Any] | None = None,
 ) -> dict[str, Any]:
     """The cheapest plan found by first-improvement local search from ``start``.
@@ -242,13 +290,15 @@ def hindsight_search(
         start: possession epochs to start from (the tuned rule's on this episode).
         max_episodes: episodes (full or resumed) the search may run, the start's included.
         add_every: a possession may be added at every this-many-th epoch (0, k, 2k, …).
-        start_deep: the start's possessions done with the deep recipe. Where the episode has a
-            deep recipe, the search also toggles each possession's recipe.
+        start_work: the start's possessions done with another recipe. Where the episode has
+            other recipes, the search also changes each possession's recipe.
         progress: ``progress(episodes_run, best_cost)`` after every episode.
 
     Returns:
-        ``start`` (epochs, deep_epochs, cost, safety_end), ``best`` (epochs, deep_epochs,
-        cost as run in the search, ``fresh_cost`` from a new ``reset``, safety_end),
+        ``start`` (epochs, deep_epochs, recipes, cost, safety_end), ``best`` (epochs,
+        deep_epochs, recipes, cost as run in the search, ``fresh_cost`` from a new ``reset``,
+        safety_end); ``recipes`` maps an epoch with another recipe than the rule's to its name,
+        ``deep_epochs`` lists those with the deep one;
         ``moves`` (accepted plans in order), ``episodes_run``, ``epoch_steps_run`` (env
         steps run, the resumes' shared prefixes not counted), ``converged`` (no neighbour
         cheaper), ``wall_s``.
@@ -264,44 +314,32 @@ def hindsight_search(
     t0 = time.perf_counter()
     runs0, epochs0 = episode.episodes_run, episode.epochs_run
     budget = runs0 + max_episodes
-    toggle = episode.deep_work_deviation_mm is not None
-    best = episode.run(frozenset(start), deep=frozenset(start_deep))
+    n_recipes = len(episode.recipes)
+    best = episode.run(frozenset(start), work=start_work)
     first = best
     moves: list[dict[str, Any]] = []
     converged = False
     while episode.episodes_run < budget:
-        for plan, deep in _moves(best.plan, best.deep, episode.n_epochs, add_every, toggle):
+        for plan, work in _moves(best.plan, best.work, episode.n_epochs, add_every, n_recipes):
             if episode.episodes_run >= budget:
                 break
-            trial = episode.run(plan, base=best, deep=deep)
+            trial = episode.run(plan, base=best, work=work)
             if progress is not None:
                 progress(episode.episodes_run - runs0, min(best.cost, trial.cost))
             if trial.cost < best.cost:
                 best = trial
-                moves.append(
-                    {
-                        "epochs": sorted(best.plan),
-                        "deep_epochs": sorted(best.deep),
-                        "cost": best.cost,
-                    }
-                )
+                moves.append({**_plan_json(episode, best), "cost": best.cost})
                 break
         else:
             converged = True
             break
     return {
-        "start": {
-            "epochs": sorted(first.plan),
-            "deep_epochs": sorted(first.deep),
-            "cost": first.cost,
-            "safety_end": first.safety_end,
-        },
+        "start": {**_plan_json(episode, first), "cost": first.cost, "safety_end": first.safety_end},
         "best": {
-            "epochs": sorted(best.plan),
-            "deep_epochs": sorted(best.deep),
+            **_plan_json(episode, best),
             "possessions": best.possessions,
             "cost": best.cost,
-            "fresh_cost": episode.fresh_cost(best.plan, best.deep),
+            "fresh_cost": episode.fresh_cost(best.plan, best.work),
             "safety_end": best.safety_end,
         },
         "moves": moves,
@@ -309,4 +347,13 @@ def hindsight_search(
         "epoch_steps_run": episode.epochs_run - epochs0,
         "converged": converged,
         "wall_s": time.perf_counter() - t0,
+    }
+
+
+def _plan_json(episode: TimedEpisode, run: _Run) -> dict[str, Any]:
+    names = episode.names_of(run.work)
+    return {
+        "epochs": sorted(run.plan),
+        "deep_epochs": sorted(int(k) for k, n in names.items() if n == "deep"),
+        "recipes": names,
     }

@@ -117,16 +117,22 @@ class RuleV1:
         return (actions if batched else actions[0]), state
 
 
-def _recipe(obs: ObsV1, work_deviation_mm: float, work_gap_mm: float | None) -> np.ndarray:
+def _recipe(
+    obs: ObsV1,
+    work_deviation_mm: float,
+    work_gap_mm: float | None,
+    deviating_choice: int = SEG_LIFT_RESHIM,
+) -> np.ndarray:
     """Segment choices ``(B, n)`` of a possession: lift + re-shim the deviating, grout the rest.
 
     A segment whose measured deviation exceeds ``work_deviation_mm`` is lifted and re-shimmed
-    (or, where no fastener range is left, the mask turns it into a lift). ``work_gap_mm``: a
-    segment whose last inspection found a deeper gap is lifted too (``None``: not used).
-    Everything else is "grout gaps": the crews fill what they find, paid per m³.
+    (or, where no fastener range is left, the mask turns it into a lift); ``deviating_choice``
+    puts another choice there (hindsight recipes: re-shim only). ``work_gap_mm``: a segment
+    whose last inspection found a deeper gap is lifted too (``None``: not used). Everything
+    else is "grout gaps": the crews fill what they find, paid per m³.
     """
     deviating = obs.deviation_mm > work_deviation_mm
-    choice = np.where(deviating, SEG_LIFT_RESHIM, SEG_GROUT)
+    choice = np.where(deviating, deviating_choice, SEG_GROUT)
     if work_gap_mm is not None:
         gap = obs.inspected & (obs.inspection_gap_mm > work_gap_mm)
         choice = np.where(gap & ~deviating, SEG_LIFT, choice)
@@ -140,16 +146,22 @@ def _assemble(campaign: np.ndarray, segments: np.ndarray) -> np.ndarray:
 
 
 def possession_action(
-    obs: ObsV1, possess: np.ndarray, work_deviation_mm: float, work_gap_mm: float | None
+    obs: ObsV1,
+    possess: np.ndarray,
+    work_deviation_mm: float,
+    work_gap_mm: float | None,
+    deviating_choice: int = SEG_LIFT_RESHIM,
 ) -> np.ndarray:
     """Action rows ``(B, 1 + n)``: a possession where ``possess``, with the condition rule's recipe.
 
     The same action as :class:`ConditionRuleV1` takes at a possession (and nothing elsewhere),
     for plans that decide *when* by other means (:mod:`agents.hindsight`); masks not applied.
+    ``deviating_choice``: the work on a deviating segment (the rule's: lift + re-shim).
     """
     possess = np.asarray(possess, dtype=bool).reshape(obs.batch)
     campaign = np.where(possess, CAMPAIGN_POSSESSION, CAMPAIGN_NONE)
-    return _assemble(campaign, _recipe(obs, work_deviation_mm, work_gap_mm))
+    segments = _recipe(obs, work_deviation_mm, work_gap_mm, deviating_choice)
+    return _assemble(campaign, segments)
 
 
 @dataclass(frozen=True)

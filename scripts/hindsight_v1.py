@@ -23,7 +23,10 @@ The summary then also reports ``best_known``: per seed the cheaper of the two ru
 use the deep recipe (lift + re-shim where the deviation exceeds MM, instead of the rule's
 threshold), and each possession's recipe may be toggled. ``--start-from DIR`` starts each
 seed from DIR's best plan instead of the rule's epochs (e.g. the timing search's, so that the
-budget goes to the new moves); savings are still against this run's rule.
+budget goes to the new moves); savings are still against this run's rule. ``--recipes
+shallow,reshim,grout`` (any of them) widens the choice at each possession to the v1 action
+space's other ways of working (:mod:`agents.hindsight_recipes`): how much a learner that also
+chose the work could win, knowing the episode.
 
     python scripts/hindsight_v1.py --seeds 10 --workers 2 --out results/hindsight_v1   # ≈ 40 min
     python scripts/hindsight_v1.py --rule condition_horizon --seeds 20 --first-seed 0 \
@@ -31,6 +34,9 @@ budget goes to the new moves); savings are still against this run's rule.
     python scripts/hindsight_v1.py --rule condition_horizon --seeds 20 --first-seed 0 \
         --workers 2 --deep-mm 1.5 --start-from results/hindsight_horizon_v1 \
         --out results/hindsight_horizon_deep_v1
+    python scripts/hindsight_v1.py --rule condition_horizon --seeds 10 --first-seed 0 \
+        --workers 2 --deep-mm 1.5 --recipes shallow,reshim,grout \
+        --start-from results/hindsight_horizon_deep_v1 --out results/hindsight_horizon_work_v1
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ import numpy as np
 
 from agents.headroom import EnvSpecV1
 from agents.hindsight import RECIPE_KINDS, TimedEpisode, hindsight_search, rule_epochs
+from agents.hindsight_recipes import MENU_NAMES
 from agents.seed_runs import ci_text, map_seeds, plot_savings
 from agents.seeds import EVAL_SEED_START
 from agents.stats import paired_difference
@@ -63,6 +70,7 @@ def _same_search(reuse: Path, search: dict[str, Any]) -> bool:
         and summary["max_episodes"] == search["max_episodes"]
         and _recipe(summary["rule"]["params"]) == _recipe(search["rule"]["params"])
         and summary.get("deep_work_deviation_mm") == search["deep_work_deviation_mm"]
+        and summary.get("recipes", []) == search["recipes"]
         and summary.get("start_from") is None
         and search["start_from"] is None
     )
@@ -80,23 +88,26 @@ def _reusable(reuse: Path | None, seed: int, epochs: list[int]) -> Any:
     return result if result["rule_epochs"] == epochs else None
 
 
-SEARCH_KEYS = ("rule", "deep_work_deviation_mm", "start_from")
-"""What a seed file's search must share with this run's to be resumed (older files lack the
-last two: no deep recipe, the rule's start)."""
+SEARCH_DEFAULTS = {"deep_work_deviation_mm": None, "start_from": None, "recipes": []}
+"""What older seed files lack: no deep recipe, the rule's start, no other recipes."""
+
+SEARCH_KEYS = ("rule", *SEARCH_DEFAULTS)
+"""What a seed file's search must share with this run's to be resumed (a file without
+``rule`` has this run's)."""
 
 
 def search_seed(seed: int, out: Path, search: dict[str, Any], reuse: Path | None) -> dict:
     """One episode's hindsight search from the tuned rule's possessions; written to ``seeds/``.
 
     ``search``: ``env`` (an :class:`EnvSpecV1`'s key), ``rule`` (kind, params),
-    ``max_episodes``, ``deep_work_deviation_mm`` (or None), ``start_from`` (a folder or None).
+    ``max_episodes``, ``deep_work_deviation_mm`` (or None), ``start_from`` (a folder or None),
+    ``recipes`` (other recipes' names).
     """
     path = out / "seeds" / f"seed_{seed}.json"
     if path.exists():
         done = json.loads(path.read_text(encoding="utf-8"))
-        differ = [
-            k for k in SEARCH_KEYS if done.get(k, search[k] if k == "rule" else None) != search[k]
-        ]
+        defaults = {**SEARCH_DEFAULTS, "rule": search["rule"]}
+        differ = [k for k in SEARCH_KEYS if done.get(k, defaults[k]) != search[k]]
         if differ:
             raise ValueError(
                 f"{path}: searched with other {', '.join(differ)} (rule {done['rule']['kind']}) "
@@ -106,16 +117,23 @@ def search_seed(seed: int, out: Path, search: dict[str, Any], reuse: Path | None
     spec = EnvSpecV1(**{k: search["env"][k] for k in ("env_id", "horizon_years")})
     rule = search["rule"]
     epochs, rule_cost = rule_epochs(spec, seed, rule["params"], rule["kind"])
-    start, start_deep = epochs, []
+    start, start_names = epochs, {}
     if search["start_from"] is not None:
         other = json.loads((Path(search["start_from"]) / "seeds" / path.name).read_text("utf-8"))
-        start, start_deep = other["best"]["epochs"], other["best"].get("deep_epochs", [])
+        best = other["best"]
+        start = best["epochs"]
+        start_names = best.get("recipes", {k: "deep" for k in best.get("deep_epochs", [])})
     result = _reusable(reuse, seed, epochs)
     if result is None:
         deep_mm = search["deep_work_deviation_mm"]
-        episode = TimedEpisode(spec, seed, *_recipe(rule["params"]), deep_mm)
+        episode = TimedEpisode(
+            spec, seed, *_recipe(rule["params"]), deep_mm, recipes=search["recipes"]
+        )
         result = hindsight_search(
-            episode, start, start_deep=start_deep, max_episodes=search["max_episodes"]
+            episode,
+            start,
+            start_work=episode.work_of(start_names),
+            max_episodes=search["max_episodes"],
         )
     else:
         result = {**result, "reused_from": str(reuse / "seeds" / path.name)}
@@ -173,6 +191,7 @@ def summarise(results: list[dict[str, Any]], search: dict[str, Any], reuse: Path
                 "best_cost": r["best"]["fresh_cost"],
                 "best_epochs": r["best"]["epochs"],
                 "best_deep_epochs": r["best"].get("deep_epochs", []),
+                "best_recipes": r["best"].get("recipes", {}),
                 "converged": r["converged"],
                 "reused": "reused_from" in r,
             }
@@ -196,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reuse", type=Path, default=None, help="an earlier run's --out")
     parser.add_argument("--deep-mm", type=float, default=None, help="deep recipe's threshold")
     parser.add_argument("--start-from", type=Path, default=None, help="an earlier run's --out")
+    others = ",".join(n for n in MENU_NAMES if n != "deep")
+    parser.add_argument("--recipes", default="", help=f"other recipes, of {others}")
     parser.add_argument("--env-id", default="TrackMaintenanceFast-v1")
     parser.add_argument("--horizon-years", type=float, default=None, help="shorter episodes")
     parser.add_argument("--out", type=Path, default=Path("results/hindsight_v1"))
@@ -214,6 +235,9 @@ def main(argv: list[str] | None = None) -> int:
             f"--deep-mm {args.deep_mm}: must be in [0, {tuned[args.rule]['work_deviation_mm']}) "
             "mm, below the rule's own lift + re-shim threshold"
         )
+    recipes = [n for n in args.recipes.split(",") if n]
+    if any(n not in MENU_NAMES or n == "deep" for n in recipes) or len(set(recipes)) < len(recipes):
+        parser.error(f"--recipes {args.recipes}: each at most once, of {others} (deep: --deep-mm)")
     spec = EnvSpecV1(env_id=args.env_id, horizon_years=args.horizon_years)
     search = {
         "env": json.loads(spec.key()),
@@ -221,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         "max_episodes": args.max_episodes,
         "deep_work_deviation_mm": args.deep_mm,
         "start_from": None if args.start_from is None else str(args.start_from),
+        "recipes": recipes,
     }
     if args.start_from is not None:
         other = json.loads((args.start_from / "hindsight.json").read_text(encoding="utf-8"))
@@ -245,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         lambda r: print(
             f"seed {r['seed']}: rule {r['rule_cost']:.0f} at {r['rule_epochs']}, "
             f"hindsight {r['best']['fresh_cost']:.0f} at {r['best']['epochs']} "
-            f"(deep at {r['best'].get('deep_epochs', [])}) "
+            f"(recipes {r['best'].get('recipes', {})}) "
             f"({r['episodes_run']} episodes, {r['wall_s']:.0f} s)",
             flush=True,
         ),

@@ -9,10 +9,12 @@ import pytest
 
 from agents.headroom import EnvSpecV1
 from agents.hindsight import TimedEpisode, _moves, _neighbours, hindsight_search, rule_epochs
+from agents.hindsight_recipes import SHALLOW_FACTOR, recipe_list
 from agents.obs_v1 import view_observation
 from agents.rule_search import TUNED_CONDITION_V1
 from agents.rules_v1 import CAMPAIGN_NONE, SEG_LIFT_RESHIM, ConditionRuleV1, possession_action
 from tests.test_rules_v1 import obs
+from track_env.env.observation_v1 import SEG_GROUT, SEG_LIFT, SEG_RESHIM
 
 SPEC = EnvSpecV1(env_id="TrackMaintenanceFast-v1", horizon_years=2.0)  # 4 epochs
 
@@ -38,21 +40,50 @@ def test_neighbours_leave_out_move_and_add():
     assert frozenset({2, 5}) not in plans and len(plans) == len(set(plans))  # no collisions
 
 
-def test_moves_toggle_the_recipe_and_moved_possessions_keep_theirs():
-    plan, deep = frozenset({2, 5}), frozenset({5})
-    moves = list(_moves(plan, deep, 8, 4, toggle=True))
+def test_moves_change_the_recipe_and_moved_possessions_keep_theirs():
+    plan, work = frozenset({2, 5}), {5: 1}
+    moves = list(_moves(plan, work, 8, 4, n_recipes=2))
     assert moves[:4] == [
-        (frozenset({5}), frozenset({5})),  # left out, the deep one stays deep
-        (frozenset({2}), frozenset()),
-        (plan, frozenset({2, 5})),  # then each recipe toggled
-        (plan, frozenset()),
+        (frozenset({5}), {5: 1}),  # left out, the deep one stays deep
+        (frozenset({2}), {}),
+        (plan, {5: 1, 2: 1}),  # then each recipe toggled (two recipes)
+        (plan, {}),
     ]
-    assert (frozenset({2, 6}), frozenset({6})) in moves  # moved, still deep
-    assert (frozenset({3, 5}), frozenset({5})) in moves
-    assert (frozenset({0, 2, 5}), deep) in moves  # added with the rule's recipe
-    assert all(d <= p for p, d in moves) and len(moves) == len(set(moves))
-    without = [p for p, _ in _moves(plan, frozenset(), 8, 4, toggle=False)]
+    assert (frozenset({2, 6}), {6: 1}) in moves  # moved, still deep
+    assert (frozenset({3, 5}), {5: 1}) in moves
+    assert (frozenset({0, 2, 5}), work) in moves  # added with the rule's recipe
+    assert all(set(w) <= p for p, w in moves)
+    assert len({(p, tuple(sorted(w.items()))) for p, w in moves}) == len(moves)
+    without = [p for p, _ in _moves(plan, {}, 8, 4, n_recipes=1)]
     assert without == list(_neighbours(plan, 8, 4))
+    # four recipes: each possession tries the three others, in index order
+    changes = [w for p, w in _moves(plan, {5: 2}, 8, 4, n_recipes=4) if p == plan]
+    assert changes == [{5: 2, 2: 1}, {5: 2, 2: 2}, {5: 2, 2: 3}, {}, {5: 1}, {5: 3}]
+
+
+def test_recipe_list_and_its_segment_choices():
+    recipes = recipe_list(4.0, 4.5, ["deep", "shallow", "reshim", "grout"], 1.5)
+    assert [r.name for r in recipes] == ["rule", "deep", "shallow", "reshim", "grout"]
+    assert recipes[2].work_deviation_mm == pytest.approx(SHALLOW_FACTOR * 4.0)
+    with pytest.raises(ValueError, match="each at most once"):
+        recipe_list(4.0, 4.5, ["deep", "deep"], 1.5)
+    with pytest.raises(ValueError, match="needs its threshold"):
+        recipe_list(4.0, 4.5, ["deep"])
+    # deviations 5, 3, 7 mm; an inspected 6 mm gap on the second segment
+    view = obs(3.0, deviation=(5.0, 3.0, 7.0, 0.5), gap=(0.0, 6.0, 0.0, 0.0), inspected_age=0.5)
+    expect = {
+        "rule": [SEG_LIFT_RESHIM, SEG_LIFT, SEG_LIFT_RESHIM, SEG_GROUT],
+        "deep": [SEG_LIFT_RESHIM, SEG_LIFT_RESHIM, SEG_LIFT_RESHIM, SEG_GROUT],
+        "shallow": [SEG_GROUT, SEG_LIFT, SEG_LIFT_RESHIM, SEG_GROUT],
+        "reshim": [SEG_RESHIM, SEG_LIFT, SEG_RESHIM, SEG_GROUT],
+        "grout": [SEG_GROUT] * 4,
+    }
+    for r in recipes:
+        v, _ = view_observation(view)
+        action = possession_action(
+            v, np.array([True]), r.work_deviation_mm, r.work_gap_mm, r.deviating_choice
+        )
+        assert list(action[0, 1:]) == expect[r.name], r.name
 
 
 @pytest.mark.slow
@@ -61,8 +92,10 @@ def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
     params = {**TUNED_CONDITION_V1, "trigger_ride_index": 0.0, "cooldown_years": 1.0}
     epochs, rule_cost = rule_epochs(SPEC, 7, params)
     assert epochs == [0, 2]
-    episode = TimedEpisode(SPEC, 7, params["work_deviation_mm"], params["work_gap_mm"], 1.5)
-    assert episode.n_epochs == 4
+    episode = TimedEpisode(
+        SPEC, 7, params["work_deviation_mm"], params["work_gap_mm"], 1.5, recipes=["grout"]
+    )
+    assert episode.n_epochs == 4 and [r.name for r in episode.recipes] == ["rule", "deep", "grout"]
     run = episode.run(frozenset(epochs))
     assert run.cost == pytest.approx(rule_cost, rel=1e-9)
     assert run.possessions == epochs and len(run.snapshots) == 4
@@ -72,12 +105,18 @@ def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
     assert later.cost != pytest.approx(run.cost, rel=1e-6)
     # the deep recipe lifts more segments at t = 0; resumed at epoch 2 it agrees with a fresh run
     env, obs0 = run.snapshots[0]
-    lifted = [(episode._action(env, obs0, True, d)[1:] == SEG_LIFT_RESHIM).sum() for d in (0, 1)]
+    lifted = [
+        (episode._action(env, obs0, True, episode.recipes[i])[1:] == SEG_LIFT_RESHIM).sum()
+        for i in (0, 1)
+    ]
     assert lifted[1] > lifted[0], lifted
-    deep2 = episode.run(frozenset(epochs), base=run, deep=frozenset({2}))
-    assert deep2.cost == pytest.approx(episode.fresh_cost(frozenset(epochs), frozenset({2})))
+    deep2 = episode.run(frozenset(epochs), base=run, work={2: 1})
+    assert deep2.cost == pytest.approx(episode.fresh_cost(frozenset(epochs), {2: 1}))
+    assert episode.work_of(episode.names_of({2: 1})) == {2: 1}
     with pytest.raises(ValueError, match="must be in the plan"):
-        episode.run(frozenset({0}), deep=frozenset({2}))
+        episode.run(frozenset({0}), work={2: 1})
+    with pytest.raises(ValueError, match="not this search's"):
+        episode.work_of({"0": "reshim"})
 
     result = hindsight_search(episode, epochs, max_episodes=3)
     assert result["start"]["cost"] == pytest.approx(rule_cost, rel=1e-9)
@@ -140,6 +179,17 @@ def test_script_writes_the_summary_resumes_and_reuses(repo_root, tmp_path, capsy
     assert with_deep["per_seed"][0]["best_cost"] <= row["best_cost"] * (1 + 1e-9)
     with pytest.raises(ValueError, match="other deep_work_deviation_mm"):  # not resumed so
         script.main([*argv, "--out", str(deep), "--start-from", str(tmp_path)])
+    # then the other recipes, from the deep plan: never costlier; not resumed without them
+    work = tmp_path / "work"
+    wide = ["--deep-mm", "1.5", "--recipes", "grout,reshim", "--start-from", str(deep)]
+    assert script.main([*argv, "--out", str(work), *wide]) == 0
+    widened = json.loads((work / "hindsight.json").read_text())
+    assert widened["recipes"] == ["grout", "reshim"]
+    assert widened["per_seed"][0]["best_cost"] <= with_deep["per_seed"][0]["best_cost"] * (1 + 1e-9)
+    with pytest.raises(ValueError, match="other recipes"):
+        script.main([*argv, "--out", str(work), *wide[:2], *wide[4:]])
+    with pytest.raises(SystemExit):
+        script.main([*argv, "--out", str(work), "--recipes", "deep"])
     # the horizon rule (3-year cutoff) does not possess in a 1-year episode: its own search
     third = tmp_path / "third"
     assert script.main([*argv, "--out", str(third), "--rule", "condition_horizon"]) == 0
