@@ -167,6 +167,12 @@ def _best_known(results: list[dict[str, Any]], reuse: Path) -> dict[str, Any]:
     }
 
 
+def search_label(search: dict[str, Any]) -> str:
+    """What the plans may choose, e.g. ``timing`` or ``timing + deep, grout``."""
+    others = (["deep"] if search["deep_work_deviation_mm"] is not None else []) + search["recipes"]
+    return "timing" + (" + " + ", ".join(others) if others else "")
+
+
 def summarise(results: list[dict[str, Any]], search: dict[str, Any], reuse: Path | None) -> dict:
     """Per-seed costs and the paired difference hindsight − rule (negative: cheaper)."""
     results = sorted(results, key=lambda r: r["seed"])
@@ -282,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         [r["seed"] for r in rows],
         [r["rule_cost"] for r in rows],
         [r["best_cost"] for r in rows],
-        "Possession timing chosen in hindsight, the rule's recipe (physics)",
+        f"Possessions chosen in hindsight ({search_label(search)}; physics)",
         args.out / "hindsight.png",
         xlabel="seed",
     )
@@ -291,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         p = summary["paired"]
         print(
-            f"hindsight timing: {summary['hindsight_mean_cost']:.0f} vs rule "
+            f"hindsight {search_label(search)}: {summary['hindsight_mean_cost']:.0f} vs rule "
             f"{summary['rule_mean_cost']:.0f}: saving {summary['saving_percent']:.1f} % "
             f"(difference t-CI {ci_text(p)}), "
             f"{summary['seeds_improved']} of {len(results)} seeds improved"
