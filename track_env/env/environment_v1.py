@@ -1,16 +1,15 @@
 """The Gymnasium environment v1: maintenance planning under hidden and random degradation.
 
 A thin adapter like v0's: reset draws from :mod:`~track_env.env.scenario_v1` (v0's
-initial condition plus the hidden traffic) and :mod:`~track_env.env.events`, work from
-:mod:`~track_env.env.interventions`, costs from :mod:`~track_env.env.costs`, the observation
-layout from :mod:`~track_env.env.observation_v1`, the physics from
-:class:`~track_env.physics.longterm.LongTermSimulation`.
+initial condition plus the hidden traffic) and :mod:`~track_env.env.events`, a step's work and
+settlement iterations from :mod:`~track_env.env.step_v1` (on
+:mod:`~track_env.env.interventions` and
+:class:`~track_env.physics.longterm.LongTermSimulation`), costs from
+:mod:`~track_env.env.costs`, the observation layout from :mod:`~track_env.env.observation_v1`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Generator
 from typing import Any
 
 import gymnasium as gym
@@ -22,7 +21,6 @@ from track_env.env.costs import CostModelV1
 from track_env.env.events import SettlementEvents, draw_events
 from track_env.env.interventions import (
     WorkDone,
-    apply_work_v1,
     can_adjust,
     design_rail_level,
     remaining_adjustment,
@@ -37,9 +35,6 @@ from track_env.env.observation_v1 import (
     OBS_MAINTENANCE,
     OBS_MEASURED,
     OBS_TIME,
-    SEG_GROUT,
-    SEG_LIFT,
-    SEG_LIFT_RESHIM,
     SEG_RESHIM,
     SEGMENT_CHOICES,
     action_nvec,
@@ -54,14 +49,12 @@ from track_env.env.pass_requests import PassRequest, StepGen, drive
 from track_env.env.scenario import base_config
 from track_env.env.scenario_v1 import draw_episode, scenario_config_v1
 from track_env.env.segments import Segments, TrackProfile
+from track_env.env.step_v1 import epoch_iterations, possession_work
 from track_env.physics.layout import make_layout
 from track_env.physics.longterm import LongTermSimulation, LongTermState
 from track_env.physics.params import ScenarioConfig
-from track_env.physics.system import PassResult
 
 __all__ = ["PassRequest", "StepGen", "TrackMaintenanceEnvV1", "drive"]  # re-exported
-
-_END = 1 - 1e-12  # relative tolerance on "the epoch / horizon is reached" (float passes)
 
 
 class TrackMaintenanceEnvV1(gym.Env):
@@ -328,27 +321,6 @@ class TrackMaintenanceEnvV1(gym.Env):
         return can_adjust(sim, state, self.profile, self.design, self.segments)
 
     # ------------------------------------------------------------------------------------
-    def _maintain(self, choices: np.ndarray) -> tuple[LongTermState, WorkDone]:
-        """One possession's work on the chosen segments (masked re-shims skipped, counted)."""
-        reshim_only = choices == SEG_RESHIM
-        allowed = self._can_reshim()
-        invalid = int(np.count_nonzero(reshim_only & ~allowed))
-        lift = (choices == SEG_LIFT) | (choices == SEG_LIFT_RESHIM)
-        # after a lift the re-shim is judged on the lifted track: never masked beforehand
-        adjust = (reshim_only & allowed) | (choices == SEG_LIFT_RESHIM)
-        state, done = apply_work_v1(
-            self.sim,
-            self.state,
-            self.profile,
-            self.design,
-            self.segments,
-            choices == SEG_GROUT,
-            lift,
-            adjust,
-            self.env_config.grout_lift,
-        )
-        return state, dataclasses.replace(done, invalid_choices=invalid)
-
     def _mark_worked(self, before: LongTermState, after: LongTermState) -> None:
         """Segments whose lift or shims changed count as worked now."""
         seg = self.segments
@@ -362,48 +334,6 @@ class TrackMaintenanceEnvV1(gym.Env):
         dt = cfg.decision_interval_years
         end = cfg.horizon_years if dt is None else min((self.steps + 1) * dt, cfg.horizon_years)
         return sim.horizon_passes(end)
-
-    def _request(self, state: LongTermState) -> PassRequest:
-        """The pass request on ``state``: exactly what ``sim.run_pass(state)`` would run."""
-        return self.sim.pass_model, self.sim.condition(state)
-
-    def _iterate(self, driving: PassResult) -> Generator[PassRequest, PassResult, Any]:
-        """Settlement iterations up to the epoch end (one in ``null`` mode); updates the state.
-
-        Each iteration: the pass on the current state drives the law over ΔN (capped at the
-        epoch), the events' settlement at the new time enters ``external_settlement``, and
-        the pass on the new state drives the next iteration (the last one gives the
-        observation). Stops early on an unsafe pass. A generator (``yield from`` it): yields
-        one pass request per iteration, returns ``(records, unsafe)``.
-        """
-        sim, end = self.sim, self._epoch_end_passes()
-        max_it = sim.params.loop.max_iterations
-        spring_x = sim.system.layout.spring_x
-        records: list[dict[str, Any]] = []
-        unsafe = False
-        while True:
-            update = sim.advance(self.state, driving, max_passes=end - self.state.passes)
-            new = update.state
-            if len(self.events):
-                years = sim.years(new.passes)
-                new = new.replace(external_settlement=self.events.settlement(years, spring_x))
-            records.append(
-                {
-                    "iteration": new.iteration,
-                    "years": sim.years(new.passes),
-                    "delta_passes": update.delta_passes,
-                    "indices": dict(driving.indices),
-                }
-            )
-            unsafe = self.cost_model.unsafe(driving.indices)
-            self.state = new
-            driving = yield self._request(new)
-            done = self.env_config.decision_interval_years is None
-            if unsafe or done or new.passes >= end * _END or new.iteration >= max_it:
-                break
-        self.last_pass = driving
-        self.profile = TrackProfile.from_pass(driving)
-        return records, unsafe
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Campaign (inspection or possession), then the settlement iterations of the step."""
@@ -426,16 +356,36 @@ class TrackMaintenanceEnvV1(gym.Env):
         years0 = self.years
         done = WorkDone()
         driving = self.last_pass
+        sim = self.sim
         if campaign == CAMPAIGN_POSSESSION:
             before = self.state
-            self.state, done = self._maintain(choices)
+            self.state, done = possession_work(
+                sim,
+                before,
+                self.profile,
+                self.design,
+                self.segments,
+                choices,
+                self.env_config.grout_lift,
+            )
             self._mark_worked(before, self.state)
             if done.any:  # the pass on the maintained track drives the first iteration
-                driving = yield self._request(self.state)
+                driving = yield sim.pass_model, sim.condition(self.state)
             self._inspect(TrackProfile.from_pass(driving))  # the crews find the state they leave
         elif campaign == CAMPAIGN_INSPECT:
             self._inspect(self.profile)
-        records, unsafe = yield from self._iterate(driving)
+        epoch = yield from epoch_iterations(
+            sim,
+            self.state,
+            driving,
+            self._epoch_end_passes(),
+            self.events,
+            self.cost_model.unsafe,
+            one_iteration=self.env_config.decision_interval_years is None,
+        )
+        self.state, self.last_pass = epoch.state, epoch.last_pass
+        self.profile = TrackProfile.from_pass(epoch.last_pass)
+        records, unsafe = epoch.records, epoch.unsafe
         reward, reward_info = self.cost_model(
             done,
             [(r["delta_passes"], r["indices"]) for r in records],
