@@ -47,6 +47,7 @@ from track_env.env.observation_v1 import (
     SEG_LIFT,
     SEG_LIFT_RESHIM,
     SEG_NOTHING,
+    SEG_RESHIM,
 )
 
 __all__ = [
@@ -121,18 +122,18 @@ def _recipe(
     obs: ObsV1,
     work_deviation_mm: float,
     work_gap_mm: float | None,
-    deviating_choice: int = SEG_LIFT_RESHIM,
+    deviating_choice: int | np.ndarray = SEG_LIFT_RESHIM,
 ) -> np.ndarray:
     """Segment choices ``(B, n)`` of a possession: lift + re-shim the deviating, grout the rest.
 
     A segment whose measured deviation exceeds ``work_deviation_mm`` is lifted and re-shimmed
     (or, where no fastener range is left, the mask turns it into a lift); ``deviating_choice``
-    puts another choice there (hindsight recipes: re-shim only). ``work_gap_mm``: a segment
-    whose last inspection found a deeper gap is lifted too (``None``: not used). Everything
-    else is "grout gaps": the crews fill what they find, paid per m³.
+    puts another choice there (one, or one per batch entry: re-shim only). ``work_gap_mm``: a
+    segment whose last inspection found a deeper gap is lifted too (``None``: not used).
+    Everything else is "grout gaps": the crews fill what they find, paid per m³.
     """
     deviating = obs.deviation_mm > work_deviation_mm
-    choice = np.where(deviating, deviating_choice, SEG_GROUT)
+    choice = np.where(deviating, np.reshape(deviating_choice, (-1, 1)), SEG_GROUT)
     if work_gap_mm is not None:
         gap = obs.inspected & (obs.inspection_gap_mm > work_gap_mm)
         choice = np.where(gap & ~deviating, SEG_LIFT, choice)
@@ -295,12 +296,16 @@ class ConditionRuleV1(RuleV1):
         campaign = np.where(
             possess, CAMPAIGN_POSSESSION, np.where(inspect, CAMPAIGN_INSPECT, CAMPAIGN_NONE)
         )
-        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm)
+        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm, self._deviating(obs))
         return _assemble(campaign, recipe), np.where(possess, years, last)
 
     def _worth_it(self, obs: ObsV1) -> np.ndarray:
         """``(B,)``: whether a condition trigger (all but unloading) may call a possession."""
         return np.ones(obs.batch, dtype=bool)
+
+    def _deviating(self, obs: ObsV1) -> np.ndarray:
+        """``(B,)``: the work on a deviating segment at a possession (lift + re-shim)."""
+        return np.full(obs.batch, SEG_LIFT_RESHIM)
 
 
 @dataclass(frozen=True)
@@ -321,24 +326,32 @@ class HorizonConditionRuleV1(ConditionRuleV1):
       come if nothing is done (0: no such test).
 
     The unloading trigger, the safety one, always calls a possession: the time left never
-    excuses a safety end. With both parameters 0 the rule is :class:`ConditionRuleV1`.
+    excuses a safety end. And with at most ``reshim_only_years`` left, a possession only
+    re-shims the deviating segments instead of lifting them (fastener adjustment is cheap and
+    restores the rail; a lift restores the slab's support too, which pays only over the years
+    it has left; where no fastener would move, the mask leaves such a segment alone). With
+    all three parameters 0 the rule is :class:`ConditionRuleV1`.
 
     Args:
         end_cutoff_years: years before the horizon after which only the unloading trigger
             calls a possession [year].
         min_ride_years: least ``ride_index² × years_left`` for a condition-called possession
             [year].
+        reshim_only_years: with at most this many years left, a possession re-shims the
+            deviating segments instead of lifting them [year] (0: never).
         (the rest as :class:`ConditionRuleV1`)
     """
 
     name: ClassVar[str] = "condition_horizon"
     end_cutoff_years: float = 0.0
     min_ride_years: float = 0.0
+    reshim_only_years: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check("end_cutoff_years", self.end_cutoff_years)
         _check("min_ride_years", self.min_ride_years)
+        _check("reshim_only_years", self.reshim_only_years)
 
     def _worth_it(self, obs: ObsV1) -> np.ndarray:
         years_left = (1.0 - obs.elapsed_fraction) * self.horizon_years
@@ -347,6 +360,12 @@ class HorizonConditionRuleV1(ConditionRuleV1):
         )
         rough = obs.ride_index**2 * years_left >= self.min_ride_years
         return in_time & rough
+
+    def _deviating(self, obs: ObsV1) -> np.ndarray:
+        years_left = (1.0 - obs.elapsed_fraction) * self.horizon_years
+        # half a decision step of tolerance (float32 time): with 2 years, at 28 of 30 years
+        late = years_left - 0.5 * obs.step_years <= self.reshim_only_years
+        return np.where(late, SEG_RESHIM, SEG_LIFT_RESHIM)
 
 
 RULES_V1: dict[str, type[RuleV1]] = {

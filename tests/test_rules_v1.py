@@ -276,7 +276,17 @@ def test_horizon_ride_test_weighs_ride_cost_still_to_come():
     assert rule.predict(obs(8.0, ride=1.2, unloading=0.7))[0][0] == CAMPAIGN_POSSESSION
 
 
-@pytest.mark.parametrize("key", ["end_cutoff_years", "min_ride_years"])
+def test_horizon_rule_re_shims_instead_of_lifting_near_the_end():
+    rule = _horizon(reshim_only_years=2.0, inspection_interval_years=None)
+    rough = {"deviation": (9.0, 0.5, 0.5, 0.5)}  # over the 4 mm trigger and the 1.5 mm recipe
+    early, late = rule.predict(obs(7.5, **rough))[0], rule.predict(obs(8.0, **rough))[0]
+    assert early[0] == late[0] == CAMPAIGN_POSSESSION
+    # 2.5 years left: lift + re-shim; 2 years left (half a step of tolerance): re-shim only
+    assert early[1] == SEG_LIFT_RESHIM and late[1] == SEG_RESHIM
+    assert list(early[2:]) == list(late[2:]) == [SEG_GROUT] * (N - 1)  # the rest grouted
+
+
+@pytest.mark.parametrize("key", ["end_cutoff_years", "min_ride_years", "reshim_only_years"])
 def test_horizon_rule_refuses_bad_values(key):
     with pytest.raises(ValueError, match=key):
         _horizon(**{key: -1.0})
