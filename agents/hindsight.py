@@ -99,13 +99,11 @@ class TimedEpisode:
         recipes: Sequence[str] = (),
     ) -> None:
         self.env_spec, self.seed = env_spec, int(seed)
-        self.work_deviation_mm, self.work_gap_mm = float(work_deviation_mm), float(work_gap_mm)
-        self.deep_work_deviation_mm = deep_work_deviation_mm
         names = list(recipes)
         if deep_work_deviation_mm is not None and "deep" not in names:
             names.insert(0, "deep")
         self.recipes: list[Recipe] = recipe_list(
-            self.work_deviation_mm, self.work_gap_mm, names, deep_work_deviation_mm
+            float(work_deviation_mm), float(work_gap_mm), names, deep_work_deviation_mm
         )
         env = env_spec.make().unwrapped
         obs, _ = env.reset(seed=self.seed)

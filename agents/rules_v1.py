@@ -353,8 +353,11 @@ class HorizonConditionRuleV1(ConditionRuleV1):
         _check("min_ride_years", self.min_ride_years)
         _check("reshim_only_years", self.reshim_only_years)
 
+    def _years_left(self, obs: ObsV1) -> np.ndarray:
+        return (1.0 - obs.elapsed_fraction) * self.horizon_years
+
     def _worth_it(self, obs: ObsV1) -> np.ndarray:
-        years_left = (1.0 - obs.elapsed_fraction) * self.horizon_years
+        years_left = self._years_left(obs)
         in_time = (self.end_cutoff_years <= 0.0) | (
             years_left + 0.5 * obs.step_years > self.end_cutoff_years
         )
@@ -362,7 +365,7 @@ class HorizonConditionRuleV1(ConditionRuleV1):
         return in_time & rough
 
     def _deviating(self, obs: ObsV1) -> np.ndarray:
-        years_left = (1.0 - obs.elapsed_fraction) * self.horizon_years
+        years_left = self._years_left(obs)
         # half a decision step of tolerance (float32 time): with 2 years, at 28 of 30 years
         late = years_left - 0.5 * obs.step_years <= self.reshim_only_years
         return np.where(late, SEG_RESHIM, SEG_LIFT_RESHIM)
