@@ -280,31 +280,38 @@ class ConditionRuleV1(RuleV1):
             | (obs.ride_index > self.trigger_ride_index)
         )
         safety = obs.unloading_rate > self.trigger_unloading
-        trigger = safety | (condition & self._worth_it(obs))
+        years = obs.elapsed_fraction * self.horizon_years
+        last = np.full(obs.batch, -np.inf) if state is None else np.array(state, np.float64)
+        last = last.reshape(obs.batch)
+        if episode_start is not None:
+            last[episode_start] = -np.inf
+        trigger = safety | (condition & self._worth_it(obs, last))
         inspect = np.zeros(obs.batch, dtype=bool)
         if self.inspection_interval_years is not None:
             age = obs.inspection_age_years.min(axis=1)  # elapsed time if never inspected
             # half a decision step of tolerance: an interval equal to the step inspects at
             # every step, not at every other one (float32 ages)
             inspect = age + 0.5 * obs.step_years >= self.inspection_interval_years
-        years = obs.elapsed_fraction * self.horizon_years
-        last = np.full(obs.batch, -np.inf) if state is None else np.array(state, np.float64)
-        last = last.reshape(obs.batch)
-        if episode_start is not None:
-            last[episode_start] = -np.inf
         possess = trigger & (years - last + 0.5 * obs.step_years >= self.cooldown_years)
         campaign = np.where(
             possess, CAMPAIGN_POSSESSION, np.where(inspect, CAMPAIGN_INSPECT, CAMPAIGN_NONE)
         )
-        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm, self._deviating(obs))
+        deviating = self._deviating(obs, safety)
+        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm, deviating)
         return _assemble(campaign, recipe), np.where(possess, years, last)
 
-    def _worth_it(self, obs: ObsV1) -> np.ndarray:
-        """``(B,)``: whether a condition trigger (all but unloading) may call a possession."""
+    def _worth_it(self, obs: ObsV1, last: np.ndarray) -> np.ndarray:
+        """``(B,)``: whether a condition trigger (all but unloading) may call a possession.
+
+        ``last``: the years of the last possession (``-inf``: none).
+        """
         return np.ones(obs.batch, dtype=bool)
 
-    def _deviating(self, obs: ObsV1) -> np.ndarray:
-        """``(B,)``: the work on a deviating segment at a possession (lift + re-shim)."""
+    def _deviating(self, obs: ObsV1, safety: np.ndarray) -> np.ndarray:
+        """``(B,)``: the work on a deviating segment at a possession (lift + re-shim).
+
+        ``safety``: whether the unloading trigger fired.
+        """
         return np.full(obs.batch, SEG_LIFT_RESHIM)
 
 
@@ -329,8 +336,18 @@ class HorizonConditionRuleV1(ConditionRuleV1):
     excuses a safety end. And with at most ``reshim_only_years`` left, a possession only
     re-shims the deviating segments instead of lifting them (fastener adjustment is cheap and
     restores the rail; a lift restores the slab's support too, which pays only over the years
-    it has left; where no fastener would move, the mask leaves such a segment alone). With
-    all three parameters 0 the rule is :class:`ConditionRuleV1`.
+    it has left; where no fastener would move, the mask leaves such a segment alone).
+
+    ``final_reshim_years`` makes the late re-shim a *last* repair, the plan the hindsight
+    search (:mod:`agents.hindsight`) found on several training seeds: with at most that many
+    years left, the first condition-called possession re-shims the deviating segments, and
+    no condition trigger calls another one before the horizon. Without that, a re-shimmed
+    track calls a possession at every decision past the cooldown: the ride index, which the
+    slab's unsupported length drives, stays above its trigger (``reshim_only_years`` = 30 on
+    the training seeds: +564 %). A safety-called possession is never muted, and its deviating
+    segments are lifted + re-shimmed even in the window: a re-shim does not restore the slab's
+    support, which wheel unloading calls for. With all four parameters 0 the rule is
+    :class:`ConditionRuleV1`.
 
     Args:
         end_cutoff_years: years before the horizon after which only the unloading trigger
@@ -339,6 +356,9 @@ class HorizonConditionRuleV1(ConditionRuleV1):
             [year].
         reshim_only_years: with at most this many years left, a possession re-shims the
             deviating segments instead of lifting them [year] (0: never).
+        final_reshim_years: with at most this many years left, the first condition-called
+            possession re-shims the deviating segments and is the last condition-called one
+            [year] (0: never).
         (the rest as :class:`ConditionRuleV1`)
     """
 
@@ -346,28 +366,38 @@ class HorizonConditionRuleV1(ConditionRuleV1):
     end_cutoff_years: float = 0.0
     min_ride_years: float = 0.0
     reshim_only_years: float = 0.0
+    final_reshim_years: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check("end_cutoff_years", self.end_cutoff_years)
         _check("min_ride_years", self.min_ride_years)
         _check("reshim_only_years", self.reshim_only_years)
+        _check("final_reshim_years", self.final_reshim_years)
 
     def _years_left(self, obs: ObsV1) -> np.ndarray:
         return (1.0 - obs.elapsed_fraction) * self.horizon_years
 
-    def _worth_it(self, obs: ObsV1) -> np.ndarray:
+    def _within(self, obs: ObsV1, years: float) -> np.ndarray:
+        """``(B,)``: at most ``years`` left (0: never), half a decision step of tolerance."""
+        # float32 time: with 2 years and 0.5-year steps, at 28 of 30 years
+        late = self._years_left(obs) - 0.5 * obs.step_years <= years
+        return late & (years > 0.0)
+
+    def _worth_it(self, obs: ObsV1, last: np.ndarray) -> np.ndarray:
         years_left = self._years_left(obs)
         in_time = (self.end_cutoff_years <= 0.0) | (
             years_left + 0.5 * obs.step_years > self.end_cutoff_years
         )
         rough = obs.ride_index**2 * years_left >= self.min_ride_years
-        return in_time & rough
+        # the final re-shim taken: a possession since the window opened
+        window_opened = self.horizon_years - self.final_reshim_years - 0.5 * obs.step_years
+        done = self._within(obs, self.final_reshim_years) & (last >= window_opened)
+        return in_time & rough & ~done
 
-    def _deviating(self, obs: ObsV1) -> np.ndarray:
-        years_left = self._years_left(obs)
-        # half a decision step of tolerance (float32 time): with 2 years, at 28 of 30 years
-        late = years_left - 0.5 * obs.step_years <= self.reshim_only_years
+    def _deviating(self, obs: ObsV1, safety: np.ndarray) -> np.ndarray:
+        late = self._within(obs, self.reshim_only_years)
+        late |= self._within(obs, self.final_reshim_years) & ~safety
         return np.where(late, SEG_RESHIM, SEG_LIFT_RESHIM)
 
 

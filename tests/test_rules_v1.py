@@ -286,7 +286,34 @@ def test_horizon_rule_re_shims_instead_of_lifting_near_the_end():
     assert list(early[2:]) == list(late[2:]) == [SEG_GROUT] * (N - 1)  # the rest grouted
 
 
-@pytest.mark.parametrize("key", ["end_cutoff_years", "min_ride_years", "reshim_only_years"])
+def test_horizon_final_reshim_is_the_last_condition_possession():
+    rule = _horizon(final_reshim_years=4.0, inspection_interval_years=None)  # cooldown 1 year
+    rough = {"deviation": (9.0, 0.5, 0.5, 0.5)}  # a deviation every possession leaves
+    p, n = CAMPAIGN_POSSESSION, CAMPAIGN_NONE
+    codes, work, state = [], [], None
+    for k, y in enumerate(np.arange(4.5, 10.0, 0.5)):  # 5.5 … 0.5 years left
+        action, state = rule.predict(obs(y, **rough), state, np.array([k == 0]))
+        codes.append(int(action[0]))
+        if action[0] == p:
+            work.append(int(action[1]))
+    # 5.5 and 4.5 years left: lift + re-shim, a cooldown apart; the window opens at 4 years
+    # left (cooldown), at 3.5 the final re-shim, and then no condition-called possession
+    assert codes == [p, n, p, n, p] + [n] * 6
+    assert work == [SEG_LIFT_RESHIM, SEG_LIFT_RESHIM, SEG_RESHIM]
+    late, _ = rule.predict(obs(6.0, **rough), None, np.array([True]))
+    assert late[0] == p and late[1] == SEG_RESHIM  # a new episode: the window's first
+    # after the final re-shim, the safety trigger still calls a possession: a full one
+    safety, _ = rule.predict(obs(8.0, unloading=0.7, **rough), state)
+    assert safety[0] == p and safety[1] == SEG_LIFT_RESHIM
+    # the window's first possession is the final one whichever trigger called it: a safety
+    # possession at 3 years left leaves nothing for the condition triggers
+    _, state = rule.predict(obs(7.0, unloading=0.7, **rough), None, np.array([True]))
+    assert rule.predict(obs(8.0, **rough), state)[0][0] == n
+
+
+@pytest.mark.parametrize(
+    "key", ["end_cutoff_years", "min_ride_years", "reshim_only_years", "final_reshim_years"]
+)
 def test_horizon_rule_refuses_bad_values(key):
     with pytest.raises(ValueError, match=key):
         _horizon(**{key: -1.0})
