@@ -9,9 +9,10 @@ agent config's block::
       rule: condition_horizon     # a condition-family rule (agents.rules_v1.RULES_V1)
       params: {...}               # its parameters, or
       tuned: PATH                 # a tuned-rules JSON holding the rule
+      work: [deep]                # the other ways to work a possession (WORK_CHOICES)
       deep_work_deviation_mm: 1.5
-      proposal_probabilities: [0.75, 0.2, 0.05]   # follow, skip, deep where the rule proposes
-      idle_probabilities: [0.99, 0.005, 0.005]    # follow, possess, deep elsewhere
+      proposal_probabilities: [0.75, 0.2, 0.05]   # follow, skip, then one per work choice
+      idle_probabilities: [0.99, 0.005, 0.005]    # follow, possess, then one per work choice
 
 This module stays free of SB3 and torch, so that checking a config imports neither.
 """
@@ -35,16 +36,20 @@ __all__ = [
     "POSSESS",
     "RESIDUAL_FILE",
     "SKIP",
+    "WORK_CHOICES",
     "ResidualSpec",
     "find_residual_spec",
     "residual_from_config",
 ]
 
-FOLLOW, DEEP = 0, 2  # both heads
+FOLLOW, DEEP = 0, 2  # both heads (DEEP: the first work choice, ``deep`` by default)
 SKIP = 1  # the head used where the rule proposes a possession
 POSSESS = 1  # the head used where it does not
 N_CHOICES = 3
+"""Choices per head of the default spec (``work = ("deep",)``): ``2 + len(work)`` in general."""
 ACTION_NVEC = (N_CHOICES, N_CHOICES)
+WORK_CHOICES = ("deep", "reshim", "final")
+"""The work choices a head may offer beyond follow and skip / possess (:class:`ResidualSpec`)."""
 RESIDUAL_FILE = "residual.json"
 """The spec's file beside a trained residual model (``model.zip``, ``best_model.zip``)."""
 
@@ -60,20 +65,32 @@ class ResidualSpec:
             years of the last possession, which the residual env keeps).
         params: the rule's parameters (``horizon_years`` comes from ``horizon_years``).
         horizon_years: the env's horizon [year].
-        deep_work_deviation_mm: the ``DEEP`` choices' lift + re-shim threshold [mm].
-        proposal_probabilities: the untrained policy's ``FOLLOW``, ``SKIP``, ``DEEP``
+        work: the choices 2, 3, … of each head: a possession (the proposed one, or one now)
+            worked another way than the rule's recipe, from :data:`WORK_CHOICES`:
+
+            * ``deep``: lift + re-shim above ``deep_work_deviation_mm``;
+            * ``reshim``: the rule's thresholds, the deviating segments re-shimmed, not lifted;
+            * ``final``: as ``reshim``, and the last condition-called possession: the rule's
+              proposals are muted for the rest of the episode unless its safety (unloading)
+              trigger fires. The hindsight plans' late re-shim
+              (:mod:`agents.hindsight_recipes`); without the mute, a re-shimmed track calls a
+              possession at every decision past the cooldown.
+        deep_work_deviation_mm: the ``deep`` choice's lift + re-shim threshold [mm].
+        proposal_probabilities: the untrained policy's ``FOLLOW``, ``SKIP``, then work choice
             probabilities where the rule proposes a possession.
-        idle_probabilities: its ``FOLLOW``, ``POSSESS``, ``DEEP`` probabilities elsewhere.
+        idle_probabilities: its ``FOLLOW``, ``POSSESS``, then work choice probabilities
+            elsewhere.
 
     Raises:
         ValueError: naming the key, for an unknown or non-condition rule, a bad parameter, a
-            threshold < 0, or probabilities that are not three positive numbers summing to 1
-            with ``FOLLOW`` the largest.
+            threshold < 0, unknown or repeated work choices, or probabilities that are not
+            ``2 + len(work)`` positive numbers summing to 1 with ``FOLLOW`` the largest.
     """
 
     rule: str = "condition_horizon"
     params: Mapping[str, Any] = field(default_factory=dict)
     horizon_years: float = 30.0
+    work: tuple[str, ...] = ("deep",)
     deep_work_deviation_mm: float = 1.5
     proposal_probabilities: tuple[float, float, float] = (0.75, 0.2, 0.05)
     idle_probabilities: tuple[float, float, float] = (0.99, 0.005, 0.005)
@@ -88,6 +105,16 @@ class ResidualSpec:
                 f"residual.params = {self.params!r}: a mapping of the rule's parameters, "
                 "without horizon_years (the env's)"
             )
+        work = self.work
+        if (
+            not isinstance(work, tuple | list)
+            or any(w not in WORK_CHOICES for w in work)
+            or len(set(work)) != len(work)
+        ):
+            raise ValueError(
+                f"residual.work = {work!r}: a list of distinct choices from {list(WORK_CHOICES)}"
+            )
+        object.__setattr__(self, "work", tuple(work))
         d = self.deep_work_deviation_mm
         if not (isinstance(d, int | float) and math.isfinite(d) and d >= 0):
             raise ValueError(f"residual.deep_work_deviation_mm = {d!r}: must be a number ≥ 0")
@@ -95,14 +122,15 @@ class ResidualSpec:
             p = getattr(self, key)
             ok = (
                 isinstance(p, tuple | list)
-                and len(p) == N_CHOICES
+                and len(p) == self.n_choices
                 and all(isinstance(x, int | float) and 0 < x < 1 for x in p)
                 and math.isclose(sum(p), 1.0, abs_tol=1e-6)
                 and p[FOLLOW] == max(p)
             )
             if not ok:
                 raise ValueError(
-                    f"residual.{key} = {p!r}: must be 3 numbers in (0, 1) summing to 1, the "
+                    f"residual.{key} = {p!r}: must be {self.n_choices} numbers in (0, 1) "
+                    "summing to 1 (follow, skip or possess, then one per work choice), the "
                     "first (follow the rule) the largest"
                 )
             object.__setattr__(self, key, tuple(float(x) for x in p))
@@ -110,6 +138,21 @@ class ResidualSpec:
             self.build_rule()
         except (TypeError, ValueError) as err:
             raise ValueError(f"residual.params = {dict(self.params)!r}: {err}") from None
+
+    @property
+    def n_choices(self) -> int:
+        """Choices per head: follow, skip (or possess), then :attr:`work`."""
+        return 2 + len(self.work)
+
+    @property
+    def action_nvec(self) -> tuple[int, int]:
+        """The residual action space's ``MultiDiscrete`` sizes (the two heads)."""
+        return (self.n_choices, self.n_choices)
+
+    @property
+    def mutes(self) -> bool:
+        """Whether a choice can mute the rule (``final``): one more observation flag."""
+        return "final" in self.work
 
     def build_rule(self) -> ConditionRuleV1:
         """The rule, with the spec's horizon."""
@@ -123,6 +166,7 @@ class ResidualSpec:
             "rule": self.rule,
             "params": dict(self.params),
             "horizon_years": self.horizon_years,
+            "work": list(self.work),
             "deep_work_deviation_mm": self.deep_work_deviation_mm,
             "proposal_probabilities": list(self.proposal_probabilities),
             "idle_probabilities": list(self.idle_probabilities),
@@ -148,6 +192,7 @@ _BLOCK_KEYS = (
     "rule",
     "params",
     "tuned",
+    "work",
     "deep_work_deviation_mm",
     "proposal_probabilities",
     "idle_probabilities",
@@ -160,8 +205,8 @@ def residual_from_config(
     """The spec of an agent config's ``residual`` block (``None``: not a residual learner).
 
     The block: ``rule`` (default ``condition_horizon``), its ``params`` or ``tuned`` (a
-    tuned-rules JSON holding the rule), and :class:`ResidualSpec`'s ``deep_work_deviation_mm``,
-    ``proposal_probabilities``, ``idle_probabilities``.
+    tuned-rules JSON holding the rule), and :class:`ResidualSpec`'s ``work``,
+    ``deep_work_deviation_mm``, ``proposal_probabilities``, ``idle_probabilities``.
 
     Raises:
         ConfigError: naming ``residual.KEY``: an unknown key, a bad value, a missing tuned

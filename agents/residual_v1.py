@@ -17,10 +17,16 @@ its first choice, so it adds nothing to the log-probability):
   ``DEEP`` (2, one with the deeper recipe).
 
 The deeper recipe lifts and re-shims every segment whose measured deviation exceeds
-``deep_work_deviation_mm`` instead of the rule's threshold. The policy observes the flat v1
-observation plus one flag: whether the rule proposes a possession now. The rule's one state
-(the years of the last possession, for its cooldown) follows the *effective* actions, so a
-vetoed proposal does not start a cooldown and a forced possession does.
+``deep_work_deviation_mm`` instead of the rule's threshold. ``DEEP`` is the default spec's one
+*work choice*; :attr:`ResidualSpec.work` can offer others as choices 2, 3, … of both heads
+(``reshim``: the deviating segments re-shimmed, not lifted; ``final``: the same, and the
+rule muted for the rest of the episode but for its safety trigger), the ways of working a
+possession that the hindsight plans with recipes found worth most
+(:mod:`agents.hindsight_recipes`). The policy observes the flat v1 observation plus one
+flag, whether the rule proposes a possession now (and, with ``final``, a second: whether
+the rule is muted). The rule's state (:class:`ResidualState`: the years of the last
+possession, for its cooldown, and the mute) follows the *effective* actions, so a vetoed
+proposal does not start a cooldown and a forced possession does.
 
 The initial logits of each head are the logarithms of ``proposal_probabilities`` and
 ``idle_probabilities``, with ``FOLLOW`` the most likely in both: the untrained policy, played
@@ -35,7 +41,7 @@ al. 2018, Johannink et al. 2019) with the masks of sb3-contrib's MaskablePPO.
   :class:`ResidualPolicy`.
 * :class:`ResidualVecEnvV1` — an SB3 ``VecEnvWrapper`` of a v1 ``VecEnv`` (flat observations):
   the two-head actions and their masks (``env_method("action_masks")``), observations with the
-  flag appended; the inner env's action masks are applied to the composed v1 action.
+  flags appended; the inner env's action masks are applied to the composed v1 action.
 * :class:`ResidualPolicy` — a trained model as a v1 policy (SB3's ``predict``, raw v1
   observations in, v1 actions out) for :mod:`agents.evaluate_v1`.
 """
@@ -43,6 +49,7 @@ al. 2018, Johannink et al. 2019) with the masks of sb3-contrib's MaskablePPO.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -50,23 +57,19 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
-from agents.residual_config import (
-    ACTION_NVEC,
-    DEEP,
-    N_CHOICES,
-    POSSESS,
-    SKIP,
-    ResidualSpec,
-)
+from agents.residual_config import N_CHOICES, POSSESS, SKIP, ResidualSpec
 from agents.rules_v1 import (
+    CAMPAIGN_INSPECT,
     CAMPAIGN_NONE,
     CAMPAIGN_POSSESSION,
+    SEG_RESHIM,
     ConditionRuleV1,
     possession_action,
 )
 
 __all__ = [
     "ResidualPolicy",
+    "ResidualState",
     "ResidualVecEnvV1",
     "compose",
     "follow_bias",
@@ -76,33 +79,76 @@ __all__ = [
 ]
 
 
+@dataclass(frozen=True)
+class ResidualState:
+    """The rule's state under a residual learner, per batch entry.
+
+    Attributes:
+        last: ``(B,)`` years of the last possession (``-inf``: none), the rule's cooldown.
+        muted: ``(B,)`` whether a ``final`` possession was taken: the rule's proposals are
+            muted unless its safety trigger fires.
+    """
+
+    last: np.ndarray
+    muted: np.ndarray
+
+    @classmethod
+    def fresh(cls, batch: int) -> ResidualState:
+        """The state at the start of an episode."""
+        return cls(np.full(batch, -np.inf), np.zeros(batch, dtype=bool))
+
+    def restart(self, starts: np.ndarray | None) -> ResidualState:
+        """A copy with the entries that start a new episode (``starts``) fresh."""
+        last, muted = np.array(self.last, dtype=np.float64), np.array(self.muted, dtype=bool)
+        if starts is not None:
+            starts = np.asarray(starts, dtype=bool).reshape(last.shape)
+            last[starts], muted[starts] = -np.inf, False
+        return ResidualState(last, muted)
+
+
 def follow_bias(spec: ResidualSpec) -> np.ndarray:
-    """Initial logits of both heads ``(6,)``: each head's softmax is its probabilities."""
+    """Initial logits of both heads ``(2 n,)``: each head's softmax is its probabilities."""
     return np.log(np.concatenate([spec.proposal_probabilities, spec.idle_probabilities]))
 
 
-def head_masks(proposal: np.ndarray) -> np.ndarray:
-    """``(B, 6)`` masks: the head that applies open, the other held at its first choice."""
+def head_masks(proposal: np.ndarray, n_choices: int = N_CHOICES) -> np.ndarray:
+    """``(B, 2 n)`` masks: the head that applies open, the other held at its first choice."""
     proposed = proposal[:, 0] == CAMPAIGN_POSSESSION
-    masks = np.ones((len(proposal), 2 * N_CHOICES), dtype=bool)
-    masks[proposed, N_CHOICES + 1 :] = False
-    masks[~proposed, 1:N_CHOICES] = False
+    masks = np.ones((len(proposal), 2 * n_choices), dtype=bool)
+    masks[proposed, n_choices + 1 :] = False
+    masks[~proposed, 1:n_choices] = False
     return masks
 
 
 def propose(
-    rule: ConditionRuleV1, obs: ObsV1, last: np.ndarray, starts: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """The rule's proposal for a batch: ``(actions (B, 1 + n), last)``.
+    rule: ConditionRuleV1, obs: ObsV1, state: ResidualState, starts: np.ndarray | None
+) -> tuple[np.ndarray, ResidualState]:
+    """The rule's proposal for a batch: ``(actions (B, 1 + n), state)``.
 
-    ``last`` (years of the last possession; ``-inf``: none) is returned with the entries of a
-    new episode (``starts``) reset, as the rule's own state handling does.
+    ``state`` is returned with the entries of a new episode (``starts``) reset, as the rule's
+    own state handling does. Where the rule is muted (a ``final`` possession taken), a
+    possession the safety trigger did not call becomes the rule's inspection if one is due,
+    and nothing otherwise.
     """
-    last = np.array(last, dtype=np.float64).reshape(obs.batch)
-    if starts is not None:
-        last[np.asarray(starts, dtype=bool).reshape(obs.batch)] = -np.inf
-    actions, _ = rule.decide(obs, last, None)
-    return np.asarray(actions, dtype=np.int64), last
+    state = state.restart(starts)
+    actions, _ = rule.decide(obs, state.last, None)
+    actions = np.asarray(actions, dtype=np.int64)
+    muted = state.muted & (actions[:, 0] == CAMPAIGN_POSSESSION) & ~rule.safety_trigger(obs)
+    if muted.any():
+        actions[muted] = CAMPAIGN_NONE  # campaign and segments all 0
+        actions[muted & rule.inspection_due(obs), 0] = CAMPAIGN_INSPECT
+    return actions, state
+
+
+def _work_actions(rule: ConditionRuleV1, spec: ResidualSpec, obs: ObsV1, name: str) -> np.ndarray:
+    """A possession for every entry, worked as the work choice ``name`` says."""
+    everywhere = np.ones(obs.batch, dtype=bool)
+    if name == "deep":
+        return possession_action(obs, everywhere, spec.deep_work_deviation_mm, rule.work_gap_mm)
+    # reshim and final: the rule's thresholds, the deviating segments only re-shimmed
+    return possession_action(
+        obs, everywhere, rule.work_deviation_mm, rule.work_gap_mm, deviating_choice=SEG_RESHIM
+    )
 
 
 def compose(
@@ -110,62 +156,72 @@ def compose(
     spec: ResidualSpec,
     obs: ObsV1,
     proposal: np.ndarray,
-    last: np.ndarray,
+    state: ResidualState,
     choice: np.ndarray,
     masks: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, ResidualState]:
     """The v1 actions of residual choices, and the rule's state after them.
 
     Args:
         rule: the rule (its recipe thresholds).
-        spec: the residual settings (the deep recipe).
+        spec: the residual settings (the work choices).
         obs: the observation the proposal was made on.
         proposal: ``(B, 1 + n)`` the rule's actions (:func:`propose`).
-        last: ``(B,)`` years of the last possession before this decision.
+        state: the rule's state before this decision (as :func:`propose` returned it).
         choice: ``(B, 2)`` residual actions (the head of the rule's proposal applies).
         masks: the env's action masks (one row per entry), or ``None``.
 
     Returns:
-        ``(actions (B, 1 + n) int64, last (B,))``: ``last`` is the decision's time where the
-        effective action is a possession.
+        ``(actions (B, 1 + n) int64, state)``: the state's ``last`` is the decision's time
+        where the effective action is a possession; ``muted`` is set by a ``final`` one.
 
     Raises:
-        ValueError: a choice outside ``0 … 2``.
+        ValueError: a choice outside ``0 … spec.n_choices − 1``.
     """
     choice = np.asarray(choice, dtype=np.int64).reshape(obs.batch, 2)
-    if choice.size and (choice.min() < 0 or choice.max() >= N_CHOICES):
-        raise ValueError(f"residual actions {choice.tolist()}: must be in 0 … 2")
+    if choice.size and (choice.min() < 0 or choice.max() >= spec.n_choices):
+        raise ValueError(f"residual actions {choice.tolist()}: must be in 0 … {spec.n_choices - 1}")
     proposed = proposal[:, 0] == CAMPAIGN_POSSESSION
     chosen = np.where(proposed, choice[:, 0], choice[:, 1])
     everywhere = np.ones(obs.batch, dtype=bool)
     now = possession_action(obs, everywhere, rule.work_deviation_mm, rule.work_gap_mm)
-    deep = possession_action(obs, everywhere, spec.deep_work_deviation_mm, rule.work_gap_mm)
     actions = np.array(proposal, dtype=np.int64, copy=True)
     actions[proposed & (chosen == SKIP)] = CAMPAIGN_NONE  # campaign and segments all 0
     forced = ~proposed & (chosen == POSSESS)
     actions[forced] = now[forced]
-    actions[chosen == DEEP] = deep[chosen == DEEP]
+    final = np.zeros(obs.batch, dtype=bool)
+    for k, name in enumerate(spec.work, start=2):
+        picked = chosen == k
+        if picked.any():
+            actions[picked] = _work_actions(rule, spec, obs, name)[picked]
+            if name == "final":
+                final = picked
     if masks is not None:
         actions = apply_masks_v1(actions, masks)
     years = obs.elapsed_fraction * rule.horizon_years
     possessed = actions[:, 0] == CAMPAIGN_POSSESSION
-    return actions, np.where(possessed, years, last)
+    return actions, ResidualState(
+        np.where(possessed, years, state.last), state.muted | (final & possessed)
+    )
 
 
-def _augment(flat: np.ndarray, proposal: np.ndarray) -> np.ndarray:
-    """The flat observation with the flag "the rule proposes a possession" appended."""
-    flag = (proposal[:, 0] == CAMPAIGN_POSSESSION).astype(flat.dtype)[:, None]
-    return np.concatenate([flat, flag], axis=1)
+def _augment(flat: np.ndarray, proposal: np.ndarray, muted: np.ndarray | None) -> np.ndarray:
+    """The flat observation with the flags appended: the rule proposes; (``final``) muted."""
+    flags = [(proposal[:, 0] == CAMPAIGN_POSSESSION).astype(flat.dtype)[:, None]]
+    if muted is not None:
+        flags.append(np.asarray(muted, dtype=flat.dtype).reshape(-1, 1))
+    return np.concatenate([flat, *flags], axis=1)
 
 
 class ResidualVecEnvV1(VecEnvWrapper):
     """Residual actions on a v1 ``VecEnv`` with flat observations (module docstring).
 
-    The observation space is the inner one with one more entry in [0, 1]; the action space
-    ``MultiDiscrete([3, 3])``, with :func:`head_masks` as ``env_method("action_masks")``
-    (what MaskablePPO asks for). An episode's terminal observation
-    (``infos[i]["terminal_observation"]``, which PPO bootstraps a *truncated* episode from)
-    gets a 0 flag: the rule's proposal there is never acted on.
+    The observation space is the inner one with one more entry in [0, 1] (two with a
+    ``final`` work choice: the mute flag); the action space ``MultiDiscrete(spec.action_nvec)``,
+    with :func:`head_masks` as ``env_method("action_masks")`` (what MaskablePPO asks for). An
+    episode's terminal observation (``infos[i]["terminal_observation"]``, which PPO
+    bootstraps a *truncated* episode from) gets a 0 proposal flag, the rule's proposal there
+    is never acted on, and the episode's mute flag.
 
     Args:
         venv: the v1 ``VecEnv`` (e.g. ``VecMonitor(BatchedVecEnvV1(...))``).
@@ -186,24 +242,27 @@ class ResidualVecEnvV1(VecEnvWrapper):
             raise ValueError(
                 f"residual.horizon_years = {spec.horizon_years}: the env's is {horizon}"
             )
+        flags = 2 if spec.mutes else 1
         space = spaces.Box(
-            low=np.append(inner.low, 0.0).astype(inner.dtype),
-            high=np.append(inner.high, 1.0).astype(inner.dtype),
+            low=np.append(inner.low, np.zeros(flags)).astype(inner.dtype),
+            high=np.append(inner.high, np.ones(flags)).astype(inner.dtype),
             dtype=inner.dtype,
         )
-        super().__init__(
-            venv, observation_space=space, action_space=spaces.MultiDiscrete(list(ACTION_NVEC))
-        )
+        action_space = spaces.MultiDiscrete(list(spec.action_nvec))
+        super().__init__(venv, observation_space=space, action_space=action_space)
         self.spec = spec
         self.rule = spec.build_rule()
-        self._last = np.full(venv.num_envs, -np.inf)
+        self._state = ResidualState.fresh(venv.num_envs)
         self._view: ObsV1 | None = None
         self._proposal: np.ndarray | None = None
 
     def _observe(self, raw: np.ndarray, starts: np.ndarray) -> np.ndarray:
         self._view, _ = view_observation(raw)
-        self._proposal, self._last = propose(self.rule, self._view, self._last, starts)
-        return _augment(np.asarray(raw), self._proposal)
+        self._proposal, self._state = propose(self.rule, self._view, self._state, starts)
+        return _augment(np.asarray(raw), self._proposal, self._muted_flag())
+
+    def _muted_flag(self) -> np.ndarray | None:
+        return self._state.muted if self.spec.mutes else None
 
     def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any):
         """The residual heads' masks for ``"action_masks"``; anything else: the inner env's."""
@@ -211,7 +270,7 @@ class ResidualVecEnvV1(VecEnvWrapper):
             return self.venv.env_method(method_name, *args, indices=indices, **kwargs)
         if self._proposal is None:
             raise RuntimeError("residual env: reset() before action_masks()")
-        masks = head_masks(self._proposal)
+        masks = head_masks(self._proposal, self.spec.n_choices)
         return [masks[i] for i in self._get_indices(indices)]
 
     def reset(self) -> np.ndarray:  # noqa: D102
@@ -221,17 +280,19 @@ class ResidualVecEnvV1(VecEnvWrapper):
         if self._view is None or self._proposal is None:
             raise RuntimeError("residual env: reset() before step()")
         masks = np.stack(self.venv.env_method("action_masks"))
-        v1, self._last = compose(
-            self.rule, self.spec, self._view, self._proposal, self._last, actions, masks
+        v1, self._state = compose(
+            self.rule, self.spec, self._view, self._proposal, self._state, actions, masks
         )
         self.venv.step_async(v1)
 
     def step_wait(self) -> Any:  # noqa: D102
         raw, rewards, dones, infos = self.venv.step_wait()
+        muted = self._muted_flag()
         for i in np.flatnonzero(dones):
             term = infos[i].get("terminal_observation")
             if term is not None:
-                infos[i]["terminal_observation"] = np.append(term, 0.0).astype(term.dtype)
+                flags = [0.0] if muted is None else [0.0, float(muted[i])]
+                infos[i]["terminal_observation"] = np.append(term, flags).astype(term.dtype)
         return self._observe(raw, np.asarray(dones, dtype=bool)), rewards, dones, infos
 
 
@@ -243,8 +304,8 @@ class ResidualPolicy:
             on :class:`ResidualVecEnvV1`.
         spec: the residual spec it was trained with (its ``residual.json``).
 
-    ``state`` (SB3's ``predict`` convention) carries the rule's state: the years of the last
-    possession per batch entry.
+    ``state`` (SB3's ``predict`` convention) carries the rule's state, a
+    :class:`ResidualState` (the years of the last possession and the mute per batch entry).
     """
 
     observation_mode = "flat"
@@ -271,44 +332,56 @@ class ResidualPolicy:
         """
         obs, batched = view_observation(observation)
         flat = self._flat(observation, obs.batch)
-        last = np.full(obs.batch, -np.inf) if state is None else state
-        proposal, last = propose(self.rule, obs, last, episode_start)
+        state = ResidualState.fresh(obs.batch) if state is None else state
+        proposal, state = propose(self.rule, obs, state, episode_start)
+        aug = _augment(flat, proposal, state.muted if self.spec.mutes else None)
         choice, _ = self.saved.predict(
-            _augment(flat, proposal), deterministic=deterministic, action_masks=head_masks(proposal)
+            aug,
+            deterministic=deterministic,
+            action_masks=head_masks(proposal, self.spec.n_choices),
         )
         masks = None
         if action_masks is not None:
             masks = np.asarray(action_masks, dtype=bool).reshape(obs.batch, -1)
-        actions, last = compose(self.rule, self.spec, obs, proposal, last, choice, masks)
-        return (actions if batched else actions[0]), last
+        actions, state = compose(self.rule, self.spec, obs, proposal, state, choice, masks)
+        return (actions if batched else actions[0]), state
 
     def _flat(self, observation: Any, batch: int) -> np.ndarray:
         flat = np.asarray(observation, dtype=np.float32).reshape(batch, -1)
         want = self.saved.model.observation_space.shape[0]
-        if flat.shape[1] + 1 != want:
+        flags = 2 if self.spec.mutes else 1
+        if flat.shape[1] + flags != want:
             raise ValueError(
-                f"residual model {self.path}: trained on {want - 1} observation values, "
+                f"residual model {self.path}: trained on {want - flags} observation values, "
                 f"given {flat.shape[1]}"
             )
         return flat
 
-    def probabilities(self, observation: Any, proposal: np.ndarray) -> np.ndarray:
-        """``(B, 3)`` probabilities of the choices of the head that applies at each state.
+    def probabilities(
+        self, observation: Any, proposal: np.ndarray, muted: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``(B, n)`` probabilities of the choices of the head that applies at each state.
 
-        At a proposal (``proposal[:, 0]`` is a possession) follow / skip / deep, elsewhere
-        follow / possess / deep; ``proposal`` as :func:`propose` returns it for these states.
-        What a stochastic policy would play, and what moves before the deterministic one does.
+        At a proposal (``proposal[:, 0]`` is a possession) follow / skip / work choices,
+        elsewhere follow / possess / work choices; ``proposal`` as :func:`propose` returns it
+        for these states, ``muted`` its state's mute (``None``: not muted). What a stochastic
+        policy would play, and what moves before the deterministic one does.
         """
         import torch  # noqa: PLC0415
 
         obs, _ = view_observation(observation)
-        aug = _augment(self._flat(observation, obs.batch), proposal)
+        if self.spec.mutes and muted is None:
+            muted = np.zeros(obs.batch, dtype=bool)
+        aug = _augment(
+            self._flat(observation, obs.batch), proposal, muted if self.spec.mutes else None
+        )
         if self.saved.vecnormalize is not None:
             aug = self.saved.vecnormalize.normalize_obs(aug)
         policy = self.saved.model.policy
         obs_t, _ = policy.obs_to_tensor(aug)
+        masks = head_masks(proposal, self.spec.n_choices)
         with torch.no_grad():
-            dist = policy.get_distribution(obs_t, action_masks=head_masks(proposal))
+            dist = policy.get_distribution(obs_t, action_masks=masks)
         at_proposal, idle = (d.probs.cpu().numpy() for d in dist.distributions)
         return np.where((proposal[:, 0] == CAMPAIGN_POSSESSION)[:, None], at_proposal, idle)
 

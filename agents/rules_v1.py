@@ -279,19 +279,14 @@ class ConditionRuleV1(RuleV1):
             | np.any(fresh_gap, axis=1)
             | (obs.ride_index > self.trigger_ride_index)
         )
-        safety = obs.unloading_rate > self.trigger_unloading
+        safety = self.safety_trigger(obs)
         years = obs.elapsed_fraction * self.horizon_years
         last = np.full(obs.batch, -np.inf) if state is None else np.array(state, np.float64)
         last = last.reshape(obs.batch)
         if episode_start is not None:
             last[episode_start] = -np.inf
         trigger = safety | (condition & self._worth_it(obs, last))
-        inspect = np.zeros(obs.batch, dtype=bool)
-        if self.inspection_interval_years is not None:
-            age = obs.inspection_age_years.min(axis=1)  # elapsed time if never inspected
-            # half a decision step of tolerance: an interval equal to the step inspects at
-            # every step, not at every other one (float32 ages)
-            inspect = age + 0.5 * obs.step_years >= self.inspection_interval_years
+        inspect = self.inspection_due(obs)
         possess = trigger & (years - last + 0.5 * obs.step_years >= self.cooldown_years)
         campaign = np.where(
             possess, CAMPAIGN_POSSESSION, np.where(inspect, CAMPAIGN_INSPECT, CAMPAIGN_NONE)
@@ -299,6 +294,19 @@ class ConditionRuleV1(RuleV1):
         deviating = self._deviating(obs, safety)
         recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm, deviating)
         return _assemble(campaign, recipe), np.where(possess, years, last)
+
+    def safety_trigger(self, obs: ObsV1) -> np.ndarray:
+        """``(B,)``: whether the unloading (safety) trigger fires."""
+        return obs.unloading_rate > self.trigger_unloading
+
+    def inspection_due(self, obs: ObsV1) -> np.ndarray:
+        """``(B,)``: whether the inspection interval has run out (never: ``None``)."""
+        if self.inspection_interval_years is None:
+            return np.zeros(obs.batch, dtype=bool)
+        age = obs.inspection_age_years.min(axis=1)  # elapsed time if never inspected
+        # half a decision step of tolerance: an interval equal to the step inspects at every
+        # step, not at every other one (float32 ages)
+        return age + 0.5 * obs.step_years >= self.inspection_interval_years
 
     def _worth_it(self, obs: ObsV1, last: np.ndarray) -> np.ndarray:
         """``(B,)``: whether a condition trigger (all but unloading) may call a possession.

@@ -23,7 +23,7 @@ import numpy as np
 
 from agents.obs_v1 import apply_masks_v1, view_observation
 from agents.policy import load_agent, load_policy
-from agents.residual_v1 import ResidualPolicy, propose
+from agents.residual_v1 import ResidualPolicy, ResidualState, propose
 from agents.rules_v1 import CAMPAIGN_POSSESSION
 from agents.seeds import VALIDATION_SEED_BASE
 
@@ -41,23 +41,23 @@ def probe(policy: ResidualPolicy, env_id: str, episodes: int) -> dict:
         env = gym.make(env_id, observation_mode="flat").unwrapped
         obs, _ = env.reset(seed=VALIDATION_SEED_BASE + k)
         horizon = env.env_config.horizon_years
-        last, done = np.array([-np.inf]), False
+        state, done = ResidualState.fresh(1), False
         while not done:
             view, _ = view_observation(obs)
-            proposal, last = propose(policy.rule, view, last, None)
+            proposal, state = propose(policy.rule, view, state, None)
             p = policy.probabilities(obs, proposal)[0]
             years_left = float((1.0 - view.elapsed_fraction[0]) * horizon)
             rows.append((bool(proposal[0, 0] == CAMPAIGN_POSSESSION), years_left, p))
             if proposal[0, 0] == CAMPAIGN_POSSESSION:  # the rule's cooldown state
-                last = np.array([horizon - years_left])
+                state = ResidualState(np.array([horizon - years_left]), state.muted)
             action = apply_masks_v1(proposal, env.action_masks()[None])[0]
             obs, _, term, trunc, _ = env.step(action)  # the rule's own episode
             done = term or trunc
         env.close()
     out = {}
     for name, at_proposal, labels in (
-        ("at_proposals", True, ("follow", "skip", "deep")),
-        ("idle", False, ("follow", "possess", "deep")),
+        ("at_proposals", True, ("follow", "skip", *policy.spec.work)),
+        ("idle", False, ("follow", "possess", *policy.spec.work)),
     ):
         sel = [r for r in rows if r[0] == at_proposal]
         bins = []
