@@ -29,6 +29,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback,
 from agents.config import AgentConfig
 from agents.run_folder import BEST_VECNORMALIZE, CHECKPOINT_DIR, CHECKPOINT_PREFIX
 from agents.seeds import VALIDATION_SEED_BASE
+from track_env.env.observation_v1 import CAMPAIGN_POSSESSION
 
 __all__ = [
     "CriticPrefit",
@@ -148,6 +149,40 @@ class CriticPrefit(BaseCallback):
         return True
 
 
+class EpisodeOutcomes(BaseCallback):
+    """Log how the training episodes end: safety ends and possessions per episode.
+
+    The mean return alone hides a rare −100 safety penalty among many −8 episodes; the value
+    loss spikes it causes are easier to read next to ``rollout/safety_end_share``. Counted
+    from the v1 env's step ``info`` (``unsafe``, ``campaign``); envs without those keys
+    count as safe and never possessed. Logged at each rollout's end over the episodes that
+    finished in it (none finished: nothing logged).
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._possessions: np.ndarray | None = None
+        self._ended: list[tuple[bool, int]] = []
+
+    def _on_step(self) -> bool:
+        infos, dones = self.locals["infos"], self.locals["dones"]
+        if self._possessions is None:
+            self._possessions = np.zeros(len(dones), dtype=np.int64)
+        for i, info in enumerate(infos):
+            self._possessions[i] += int(info.get("campaign") == CAMPAIGN_POSSESSION)
+            if dones[i]:
+                self._ended.append((bool(info.get("unsafe", False)), int(self._possessions[i])))
+                self._possessions[i] = 0
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._ended:
+            unsafe, possessions = zip(*self._ended, strict=True)
+            self.logger.record("rollout/safety_end_share", float(np.mean(unsafe)))
+            self.logger.record("rollout/possessions_per_episode", float(np.mean(possessions)))
+            self._ended = []
+
+
 class _Reseed:
     """Mixin of an ``EvalCallback``: re-seed the evaluation workers before every evaluation."""
 
@@ -230,7 +265,7 @@ def make_callbacks(
 
     Returns:
         Checkpoints, validation, progress and critic pre-fit callbacks, as the config turns
-        them on.
+        them on, and :class:`EpisodeOutcomes`.
     """
     callbacks: list[BaseCallback] = []
     if cfg.checkpoint_freq > 0:
@@ -263,4 +298,5 @@ def make_callbacks(
         callbacks.append(Progress(cfg.log_freq, total))
     if cfg.critic_prefit_steps > 0:
         callbacks.append(CriticPrefit(cfg.critic_prefit_steps))
+    callbacks.append(EpisodeOutcomes())
     return callbacks
