@@ -29,24 +29,25 @@ it back in, as SB3's ``evaluate_policy`` does.
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
+from agents.obs_v1 import ObsV1
+from agents.rule_base_v1 import (
+    RuleV1,
+    assemble_actions,
+    check_param,
+    possession_action,
+    segment_recipe,
+)
 from agents.rules import build_rule
 from track_env.env.observation_v1 import (
     CAMPAIGN_INSPECT,
     CAMPAIGN_NONE,
     CAMPAIGN_POSSESSION,
-    SEG_GROUT,
-    SEG_LIFT,
     SEG_LIFT_RESHIM,
-    SEG_NOTHING,
     SEG_RESHIM,
 )
 
@@ -63,106 +64,6 @@ __all__ = [
     "make_rule_v1",
     "possession_action",
 ]
-
-
-def _check(name: str, value: float | None, low: float = 0.0, allow_none: bool = False) -> None:
-    if value is None and allow_none:
-        return
-    if value is None or not (math.isfinite(value) and value >= low):
-        raise ValueError(f"{name} = {value!r}: must be a finite number ≥ {low:g}")
-
-
-@dataclass(frozen=True)
-class RuleV1:
-    """Base class: SB3's ``predict`` on top of :meth:`decide` for the v1 action space."""
-
-    name: ClassVar[str] = "rule_v1"
-
-    def params(self) -> dict[str, Any]:
-        """The rule's parameters (its dataclass fields)."""
-        return dataclasses.asdict(self)
-
-    def decide(self, obs: ObsV1, state: Any, episode_start: np.ndarray | None):
-        """``(B, 1 + n)`` choices for a batch of observations, and the new state."""
-        raise NotImplementedError
-
-    def predict(
-        self,
-        observation: Mapping[str, Any] | np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-        action_masks: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, Any]:
-        """The rule's action, with SB3's ``predict`` signature.
-
-        Args:
-            observation: a v1 ``Dict`` or flat observation, optionally batched.
-            state: what the previous call returned; ``None`` at the start.
-            episode_start: booleans per batch entry (``VecEnv`` ``dones``), or ``None``.
-            deterministic: ignored (rules are deterministic).
-            action_masks: ``env.action_masks()`` (batched: one row per entry), or ``None``.
-
-        Returns:
-            ``(action, state)``: ``(1 + n,)`` or ``(batch, 1 + n)`` int64.
-        """
-        del deterministic
-        obs, batched = view_observation(observation)
-        start = None
-        if episode_start is not None:
-            start = np.asarray(episode_start, dtype=bool).reshape(obs.batch)
-        actions, state = self.decide(obs, state, start)
-        actions = np.asarray(actions, dtype=np.int64).reshape(obs.batch, 1 + obs.n_segments)
-        if action_masks is not None:
-            actions = apply_masks_v1(actions, action_masks)
-        return (actions if batched else actions[0]), state
-
-
-def _recipe(
-    obs: ObsV1,
-    work_deviation_mm: float,
-    work_gap_mm: float | None,
-    deviating_choice: int | np.ndarray = SEG_LIFT_RESHIM,
-) -> np.ndarray:
-    """Segment choices ``(B, n)`` of a possession: lift + re-shim the deviating, grout the rest.
-
-    A segment whose measured deviation exceeds ``work_deviation_mm`` is lifted and re-shimmed
-    (or, where no fastener range is left, the mask turns it into a lift); ``deviating_choice``
-    puts another choice there (one, or one per batch entry: re-shim only). ``work_gap_mm``: a
-    segment whose last inspection found a deeper gap is lifted too (``None``: not used).
-    Everything else is "grout gaps": the crews fill what they find, paid per m³.
-    """
-    deviating = obs.deviation_mm > work_deviation_mm
-    choice = np.where(deviating, np.reshape(deviating_choice, (-1, 1)), SEG_GROUT)
-    if work_gap_mm is not None:
-        gap = obs.inspected & (obs.inspection_gap_mm > work_gap_mm)
-        choice = np.where(gap & ~deviating, SEG_LIFT, choice)
-    return choice
-
-
-def _assemble(campaign: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """Action rows ``(B, 1 + n)``; segment choices zeroed outside a possession (ignored)."""
-    seg = np.where((campaign == CAMPAIGN_POSSESSION)[:, None], segments, SEG_NOTHING)
-    return np.concatenate([campaign[:, None], seg], axis=1).astype(np.int64)
-
-
-def possession_action(
-    obs: ObsV1,
-    possess: np.ndarray,
-    work_deviation_mm: float,
-    work_gap_mm: float | None,
-    deviating_choice: int = SEG_LIFT_RESHIM,
-) -> np.ndarray:
-    """Action rows ``(B, 1 + n)``: a possession where ``possess``, with the condition rule's recipe.
-
-    The same action as :class:`ConditionRuleV1` takes at a possession (and nothing elsewhere),
-    for plans that decide *when* by other means (:mod:`agents.hindsight`); masks not applied.
-    ``deviating_choice``: the work on a deviating segment (the rule's: lift + re-shim).
-    """
-    possess = np.asarray(possess, dtype=bool).reshape(obs.batch)
-    campaign = np.where(possess, CAMPAIGN_POSSESSION, CAMPAIGN_NONE)
-    segments = _recipe(obs, work_deviation_mm, work_gap_mm, deviating_choice)
-    return _assemble(campaign, segments)
 
 
 @dataclass(frozen=True)
@@ -196,9 +97,9 @@ class ScheduleRuleV1(RuleV1):
     _eps: ClassVar[float] = 1e-6  # the float32 time fraction: a boundary reached counts
 
     def __post_init__(self) -> None:
-        _check("period_years", self.period_years, low=1e-3, allow_none=True)
-        _check("horizon_years", self.horizon_years, low=1e-3)
-        _check("work_deviation_mm", self.work_deviation_mm)
+        check_param("period_years", self.period_years, low=1e-3, allow_none=True)
+        check_param("horizon_years", self.horizon_years, low=1e-3)
+        check_param("work_deviation_mm", self.work_deviation_mm)
 
     def decide(self, obs, state, episode_start):  # noqa: D102
         years = obs.elapsed_fraction * self.horizon_years
@@ -212,7 +113,7 @@ class ScheduleRuleV1(RuleV1):
             last[episode_start] = -1.0
         due = period > last
         campaign = np.where(due, CAMPAIGN_POSSESSION, CAMPAIGN_NONE)
-        actions = _assemble(campaign, _recipe(obs, self.work_deviation_mm, None))
+        actions = assemble_actions(campaign, segment_recipe(obs, self.work_deviation_mm, None))
         return actions, np.where(due, period, last)
 
 
@@ -260,14 +161,14 @@ class ConditionRuleV1(RuleV1):
 
     def __post_init__(self) -> None:
         for name in ("trigger_deviation_mm", "trigger_chord_mm", "trigger_gap_mm"):
-            _check(name, getattr(self, name))
-        _check("trigger_unloading", self.trigger_unloading)
-        _check("trigger_ride_index", self.trigger_ride_index)
-        _check("inspection_interval_years", self.inspection_interval_years, 1e-3, True)
-        _check("work_deviation_mm", self.work_deviation_mm)
-        _check("work_gap_mm", self.work_gap_mm)
-        _check("cooldown_years", self.cooldown_years)
-        _check("horizon_years", self.horizon_years, low=1e-3)
+            check_param(name, getattr(self, name))
+        check_param("trigger_unloading", self.trigger_unloading)
+        check_param("trigger_ride_index", self.trigger_ride_index)
+        check_param("inspection_interval_years", self.inspection_interval_years, 1e-3, True)
+        check_param("work_deviation_mm", self.work_deviation_mm)
+        check_param("work_gap_mm", self.work_gap_mm)
+        check_param("cooldown_years", self.cooldown_years)
+        check_param("horizon_years", self.horizon_years, low=1e-3)
 
     def decide(self, obs, state, episode_start):  # noqa: D102
         fresh_gap = obs.inspected & (obs.inspection_gap_mm > self.trigger_gap_mm)
@@ -292,8 +193,8 @@ class ConditionRuleV1(RuleV1):
             possess, CAMPAIGN_POSSESSION, np.where(inspect, CAMPAIGN_INSPECT, CAMPAIGN_NONE)
         )
         deviating = self._deviating(obs, safety)
-        recipe = _recipe(obs, self.work_deviation_mm, self.work_gap_mm, deviating)
-        return _assemble(campaign, recipe), np.where(possess, years, last)
+        recipe = segment_recipe(obs, self.work_deviation_mm, self.work_gap_mm, deviating)
+        return assemble_actions(campaign, recipe), np.where(possess, years, last)
 
     def safety_trigger(self, obs: ObsV1) -> np.ndarray:
         """``(B,)``: whether the unloading (safety) trigger fires."""
@@ -378,10 +279,10 @@ class HorizonConditionRuleV1(ConditionRuleV1):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check("end_cutoff_years", self.end_cutoff_years)
-        _check("min_ride_years", self.min_ride_years)
-        _check("reshim_only_years", self.reshim_only_years)
-        _check("final_reshim_years", self.final_reshim_years)
+        check_param("end_cutoff_years", self.end_cutoff_years)
+        check_param("min_ride_years", self.min_ride_years)
+        check_param("reshim_only_years", self.reshim_only_years)
+        check_param("final_reshim_years", self.final_reshim_years)
 
     def _years_left(self, obs: ObsV1) -> np.ndarray:
         return (1.0 - obs.elapsed_fraction) * self.horizon_years

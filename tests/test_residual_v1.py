@@ -37,15 +37,10 @@ from agents.residual_v1 import (  # noqa: E402
     propose,
     set_follow_bias,
 )
-from agents.rules_v1 import (  # noqa: E402
-    CAMPAIGN_NONE,
-    CAMPAIGN_POSSESSION,
-    SEG_GROUT,
-    SEG_LIFT_RESHIM,
-    SEG_RESHIM,
-)
+from agents.rules_v1 import CAMPAIGN_NONE, CAMPAIGN_POSSESSION  # noqa: E402
 from tests.test_rules_v1 import HORIZON, obs  # noqa: E402
 from tests.test_warm_start import BASE  # noqa: E402
+from track_env.env.observation_v1 import SEG_GROUT, SEG_LIFT_RESHIM, SEG_RESHIM  # noqa: E402
 from track_env.physics.validation import ConfigError  # noqa: E402
 
 # a rule that possesses often within short episodes: deviation trigger 2 mm

@@ -1,5 +1,5 @@
-# The residual learner on the best tuned rule with work choices (issue 11): besides follow and skip
-# (or possess), a possession can be worked three other ways. The hindsight plans with recipes
+# The residual learner on the best tuned rule, with work choices (issue 11).
+# Besides follow and skip (or possess), a possession can be worked three other ways. The hindsight plans with recipes
 # (scripts/hindsight_v1.py --recipes, README) saved 13.8 % on training seeds 0-9, mostly by working
 # the *last* possession as a re-shim only (seed 8: -24 %), and by a deep first possession (seed 10).
 # A rule cannot copy that by the time left (final_reshim_years, scripts/rule_variant_v1.py: +0.0 %
