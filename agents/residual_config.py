@@ -154,6 +154,11 @@ class ResidualSpec:
         """Whether a choice can mute the rule (``final``): one more observation flag."""
         return "final" in self.work
 
+    @property
+    def observation_flags(self) -> int:
+        """Entries appended to the flat observation: the proposal flag, and the mute flag."""
+        return 2 if self.mutes else 1
+
     def build_rule(self) -> ConditionRuleV1:
         """The rule, with the spec's horizon."""
         rule = make_rule_v1(self.rule, horizon_years=self.horizon_years, **dict(self.params))

@@ -56,13 +56,13 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
+from agents.hindsight_recipes import MENU_NAMES, Recipe, recipe_list
 from agents.obs_v1 import ObsV1, apply_masks_v1, view_observation
 from agents.residual_config import N_CHOICES, POSSESS, SKIP, ResidualSpec
 from agents.rules_v1 import (
     CAMPAIGN_INSPECT,
     CAMPAIGN_NONE,
     CAMPAIGN_POSSESSION,
-    SEG_RESHIM,
     ConditionRuleV1,
     possession_action,
 )
@@ -140,15 +140,13 @@ def propose(
     return actions, state
 
 
-def _work_actions(rule: ConditionRuleV1, spec: ResidualSpec, obs: ObsV1, name: str) -> np.ndarray:
-    """A possession for every entry, worked as the work choice ``name`` says."""
-    everywhere = np.ones(obs.batch, dtype=bool)
-    if name == "deep":
-        return possession_action(obs, everywhere, spec.deep_work_deviation_mm, rule.work_gap_mm)
-    # reshim and final: the rule's thresholds, the deviating segments only re-shimmed
-    return possession_action(
-        obs, everywhere, rule.work_deviation_mm, rule.work_gap_mm, deviating_choice=SEG_RESHIM
-    )
+def _work_recipes(rule: ConditionRuleV1, spec: ResidualSpec) -> dict[str, Recipe]:
+    """The spec's work choices as the hindsight menu's recipes (``final`` works as ``reshim``)."""
+    names = sorted({"reshim" if w == "final" else w for w in spec.work}, key=MENU_NAMES.index)
+    deep = spec.deep_work_deviation_mm if "deep" in names else None
+    menu = recipe_list(rule.work_deviation_mm, rule.work_gap_mm, names, deep)
+    recipes = {r.name: r for r in menu}
+    return {w: recipes["reshim" if w == "final" else w] for w in spec.work}
 
 
 def compose(
@@ -190,10 +188,15 @@ def compose(
     forced = ~proposed & (chosen == POSSESS)
     actions[forced] = now[forced]
     final = np.zeros(obs.batch, dtype=bool)
+    recipes = _work_recipes(rule, spec)
     for k, name in enumerate(spec.work, start=2):
         picked = chosen == k
         if picked.any():
-            actions[picked] = _work_actions(rule, spec, obs, name)[picked]
+            r = recipes[name]
+            work = possession_action(
+                obs, everywhere, r.work_deviation_mm, r.work_gap_mm, r.deviating_choice
+            )
+            actions[picked] = work[picked]
             if name == "final":
                 final = picked
     if masks is not None:
@@ -242,7 +245,7 @@ class ResidualVecEnvV1(VecEnvWrapper):
             raise ValueError(
                 f"residual.horizon_years = {spec.horizon_years}: the env's is {horizon}"
             )
-        flags = 2 if spec.mutes else 1
+        flags = spec.observation_flags
         space = spaces.Box(
             low=np.append(inner.low, np.zeros(flags)).astype(inner.dtype),
             high=np.append(inner.high, np.ones(flags)).astype(inner.dtype),
@@ -349,7 +352,7 @@ class ResidualPolicy:
     def _flat(self, observation: Any, batch: int) -> np.ndarray:
         flat = np.asarray(observation, dtype=np.float32).reshape(batch, -1)
         want = self.saved.model.observation_space.shape[0]
-        flags = 2 if self.spec.mutes else 1
+        flags = self.spec.observation_flags
         if flat.shape[1] + flags != want:
             raise ValueError(
                 f"residual model {self.path}: trained on {want - flags} observation values, "
