@@ -146,6 +146,22 @@ def spec_identity(spec: Any) -> str:
     return json.dumps({"object": type(spec).__qualname__})
 
 
+def same_policy(a: str, b: str) -> bool:
+    """Whether two :func:`spec_identity` strings name one policy.
+
+    Models are the same by content (sha256), wherever the file lies: a results folder made in
+    one checkout resumes in another.
+    """
+    if a == b:
+        return True
+    try:
+        ja, jb = json.loads(a), json.loads(b)
+    except json.JSONDecodeError:
+        return False
+    models = isinstance(ja, dict) and isinstance(jb, dict) and "sha256" in ja and "sha256" in jb
+    return models and ja["sha256"] == jb["sha256"]
+
+
 def _model_spec(name: str) -> tuple[str, str]:
     """(label, absolute model path) of ``zoo:NAME`` or a model path."""
     if name.startswith("zoo:"):
@@ -320,7 +336,7 @@ def evaluate_v1(
     path.parent.mkdir(parents=True, exist_ok=True)
     records = load_records(path, factory)
     for r in records:
-        if r["label"] in ids and r["policy"] != ids[r["label"]]:
+        if r["label"] in ids and not same_policy(r["policy"], ids[r["label"]]):
             raise ValueError(
                 f"{path} holds episodes of another {r['label']!r} ({r['policy']}); this run's "
                 f"is {ids[r['label']]}: use another output folder"

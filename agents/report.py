@@ -23,6 +23,7 @@ import numpy as np
 
 from agents import plots
 from agents.episodes import METRICS, EpisodeResult
+from agents.run_stats import across_runs
 from agents.stats import MetricSummary, format_value, paired_difference
 from track_env.io.results import atomic_write_json
 
@@ -228,6 +229,7 @@ def summarise_v1(
     reference: str,
     *,
     bootstrap: int = 10_000,
+    groups: Mapping[str, Sequence[str]] | None = None,
 ) -> dict[str, Any]:
     """Per policy: life-cycle cost and other figures, and the paired difference to ``reference``.
 
@@ -237,16 +239,21 @@ def summarise_v1(
         seeds: the seeds (the same for every policy: the pairs).
         reference: the label every policy is compared with (the best tuned rule).
         bootstrap: resamples of the paired bootstrap CI (seeded; 0: none).
+        groups: name → labels of one learner's training runs, pooled against ``reference``
+            (:func:`agents.run_stats.across_runs`).
 
     Returns:
         JSON-ready: ``reference``, ``seeds``, ``policies`` (label → ``total_cost``, ``return``,
         ``wall_s`` as mean/std/ci95/n; ``possessions``, ``inspections``, ``invalid_actions``
         means; ``safety_ends`` count; ``costs`` term means; ``paired``: the
         :class:`~agents.stats.PairedSummary` of total cost vs the reference, ``None`` for
-        the reference itself).
+        the reference itself); with ``groups``, ``groups`` (name → ``labels`` and the
+        :class:`~agents.run_stats.RunsSummary` of their total costs).
 
     Raises:
-        ValueError: ``reference`` not among ``labels``, or a missing (label, seed) episode.
+        ValueError: ``reference`` not among ``labels``, a missing (label, seed) episode, or a
+            group that is empty, repeats a label, names one not among ``labels`` or the
+            reference.
     """
     if reference not in labels:
         raise ValueError(f"reference = {reference!r}; allowed: one of {', '.join(labels)}")
@@ -272,7 +279,34 @@ def summarise_v1(
             "costs": {k: float(np.mean([r["costs"].get(k, 0.0) for r in recs])) for k in terms},
             "paired": paired,
         }
-    return {"reference": reference, "seeds": [int(s) for s in seeds], "policies": out}
+    summary = {"reference": reference, "seeds": [int(s) for s in seeds], "policies": out}
+    if groups:
+        summary["groups"] = _groups(groups, per, reference, bootstrap)
+    return summary
+
+
+def _groups(
+    groups: Mapping[str, Sequence[str]],
+    per: Mapping[str, Sequence[Mapping[str, Any]]],
+    reference: str,
+    bootstrap: int,
+) -> dict[str, Any]:
+    """Name → the group's labels and runs summary (see :func:`summarise_v1`)."""
+    ref_cost = [r["total_cost"] for r in per[reference]]
+    out: dict[str, Any] = {}
+    for name, members in groups.items():
+        members = list(members)
+        bad = [m for m in members if m not in per or m == reference]
+        if not members or bad or len(set(members)) < len(members):
+            raise ValueError(
+                f"group {name!r} = {members}: needs ≥ 1 distinct label, each one of the "
+                f"evaluated policies other than the reference {reference!r} "
+                f"({', '.join(p for p in per if p != reference)})"
+            )
+        costs = [[r["total_cost"] for r in per[m]] for m in members]
+        runs = across_runs(costs, ref_cost, bootstrap=bootstrap).to_json()
+        out[name] = {"labels": members, **runs}
+    return out
 
 
 _MEANS_V1 = ("possessions", "inspections", "invalid_actions", "steps", "years")
@@ -316,7 +350,34 @@ def paired_table(summary: Mapping[str, Any]) -> str:
         "(negative: cheaper); Δ % = mean Δ / reference mean; possessions and inspections are "
         "means per episode; safety ends are counted.",
     ]
+    if summary.get("groups"):
+        lines += ["", *_groups_table(summary["groups"], ref)]
     return "\n".join(lines)
+
+
+def _groups_table(groups: Mapping[str, Any], reference: str) -> list[str]:
+    lines = [
+        "| learner (runs) | Δ vs reference | t-CI over runs | two-way bootstrap 95 % | Δ % "
+        "| runs cheaper | Δ per run |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, g in groups.items():
+        lo, hi, b_lo, b_hi = g["low"], g["high"], g["bootstrap_low"], g["bootstrap_high"]
+        t_ci = "–" if lo is None else f"[{format_value(lo)}, {format_value(hi)}]"
+        boot = "–" if b_lo is None else f"[{format_value(b_lo)}, {format_value(b_hi)}]"
+        rel = "–" if g["relative"] is None else f"{100 * g['relative']:+.1f} %"
+        each = ", ".join(format_value(d) for d in g["run_mean_diffs"])
+        lines.append(
+            f"| {name} ({g['runs']}) | {format_value(g['mean_diff'])} | {t_ci} | {boot} | {rel} "
+            f"| {g['runs_cheaper']} of {g['runs']} | {each} |"
+        )
+    lines += [
+        "",
+        f"A learner's training runs pooled against `{reference}`: Δ = mean over runs and "
+        "episodes; the t-CI is over the runs' mean Δ (runs − 1 degrees of freedom); the "
+        "bootstrap draws runs and episodes (an episode for all runs at once).",
+    ]
+    return lines
 
 
 def episodes_csv_v1(records: Sequence[Mapping[str, Any]]) -> str:

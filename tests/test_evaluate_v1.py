@@ -19,6 +19,8 @@ from agents.evaluate_v1 import (
     RuleSpecV1,
     evaluate_v1,
     policies_from_names_v1,
+    same_policy,
+    spec_identity,
 )
 from agents.headroom import COST_TERMS, EnvSpecV1
 from agents.report import paired_table, summarise_v1
@@ -178,6 +180,21 @@ def test_policy_names_rules_zoo_and_paths(tmp_path):
     assert policies_from_names_v1([str(model)]) == {"run/model": str(model.resolve())}
 
 
+def test_a_model_is_the_same_policy_by_content_wherever_it_lies(tmp_path):
+    for folder in ("one", "two"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "model.zip").write_bytes(b"weights")
+    (tmp_path / "three.zip").write_bytes(b"other weights")
+    one, two, three = (
+        spec_identity(str(tmp_path / p)) for p in ("one/model.zip", "two/model.zip", "three.zip")
+    )
+    assert one != two and same_policy(one, two)  # moved checkout: resumes
+    assert not same_policy(one, three)  # other weights
+    rule = spec_identity(RuleSpecV1("condition", {}))
+    assert same_policy(rule, rule) and not same_policy(rule, one)
+    assert not same_policy(spec_identity(RuleSpecV1("condition", {"cooldown_years": 1.0})), rule)
+
+
 def test_env_factory_checks_id_and_overrides():
     with pytest.raises(ValueError, match="env_id = 'TrackMaintenanceFast-v0'"):
         EnvFactoryV1("TrackMaintenanceFast-v0")
@@ -284,6 +301,19 @@ def test_cli_evaluate_v1_writes_a_paired_summary(tmp_path, coarse, capsys):
     assert data["policies"]["do_nothing"]["paired"]["n"] == 2
     assert data["run"]["policies"]["schedule"]["params"] == {"period_years": None}
     assert len((out / "episodes.csv").read_text().splitlines()) == 5
+    # a rerun resumes (no episode runs) and pools a group of "runs" against the reference
+    assert main([*argv, "do_nothing,schedule", *common, "--group", "idle=do_nothing"]) == 0
+    assert "| idle (1) |" in capsys.readouterr().out
+    group = _strict((out / "summary.json").read_text())["groups"]["idle"]
+    assert group["labels"] == ["do_nothing"] and group["n"] == 2
+    assert group["mean_diff"] == data["policies"]["do_nothing"]["paired"]["mean_diff"]
+    for bad, match in (
+        ("idle", "must be NAME=LABEL"),
+        ("idle=schedule", "label 'schedule'"),
+        ("idle=do_nothing+do_nothing", "a label repeated"),
+    ):
+        assert main([*argv, "do_nothing,schedule", *common, "--group", bad]) == 2
+        assert match in capsys.readouterr().err
     assert main([*argv, "do_nothing,zoo:missing", *common]) == 2
     assert "zoo:missing" in capsys.readouterr().err
     assert main([*argv, "do_nothing", *common, "--reference", "schedule"]) == 2
@@ -292,6 +322,9 @@ def test_cli_evaluate_v1_writes_a_paired_summary(tmp_path, coarse, capsys):
     v0 = ["evaluate", "--policies", "do_nothing", "--seeds", "1", "--reference", "x"]
     assert main([*v0, "--out", str(tmp_path / "v0")]) == 2
     assert "needs a v1 --env-id" in capsys.readouterr().err
+    v0 = ["evaluate", "--policies", "do_nothing", "--seeds", "1", "--group", "g=do_nothing"]
+    assert main([*v0, "--out", str(tmp_path / "v0")]) == 2
+    assert "argument --group: needs a v1 --env-id" in capsys.readouterr().err
 
 
 # --------------------------------------------------------------------------------------------

@@ -177,6 +177,16 @@ def add_evaluate(subparsers: argparse._SubParsersAction) -> None:
         help="tuned-rules JSON of track-env tune-rules (default: DIR/tuned_rules.json if it "
         "exists; given, it must exist)",
     )
+    p.add_argument(
+        "--group",
+        action="append",
+        default=None,
+        metavar="NAME=LABEL+LABEL…",
+        help="v1: one learner's training runs, pooled against --reference (mean difference "
+        "over runs and episodes, t-CI over the runs, two-way bootstrap CI); LABELs as the "
+        "table names the policies (a rule's name, zoo:NAME, a model file's stem); repeat "
+        "for more groups",
+    )
     p.add_argument("--json", action="store_true", help="v1: print the summary as JSON")
     p.add_argument(
         "--plot-policy",
@@ -200,7 +210,7 @@ def _evaluation_inputs(args: argparse.Namespace) -> tuple[Any, list[int], dict[s
     from agents.seeds import evaluation_seeds  # noqa: PLC0415
 
     at_least(args.seeds, 1, "--seeds")
-    _refuse_v1_options(args, ("--reference", "--json"))
+    _refuse_v1_options(args, ("--reference", "--json", "--group"))
     factory = _env_factory(args)
     try:
         seeds = evaluation_seeds(args.seeds, args.seed_start)

@@ -55,6 +55,29 @@ def _reference(args: argparse.Namespace, policies: dict, tuned_data: dict) -> st
     return best if best in policies else next(iter(policies))
 
 
+def _groups(args: argparse.Namespace, policies: dict, reference: str) -> dict[str, list[str]]:
+    """``--group NAME=LABEL+LABEL…`` → name → labels: evaluated policies, not the reference."""
+    out: dict[str, list[str]] = {}
+    for text in args.group or []:
+        name, sep, rest = text.partition("=")
+        name = name.strip()
+        members = [m.strip() for m in rest.split("+") if m.strip()]
+        if not sep or not name or not members:
+            raise UsageError(f"--group {text!r}: must be NAME=LABEL+LABEL… (e.g. ppo=zoo:a+zoo:b)")
+        if name in out:
+            raise UsageError(f"--group {text!r}: group {name!r} given twice")
+        allowed = [p for p in policies if p != reference]
+        bad = [m for m in members if m not in allowed]
+        if bad or len(set(members)) < len(members):
+            raise UsageError(
+                f"--group {text!r}: {'label ' + repr(bad[0]) if bad else 'a label repeated'}; "
+                f"each LABEL once, one of the evaluated policies but the reference: "
+                f"{', '.join(allowed) or 'none'}"
+            )
+        out[name] = members
+    return out
+
+
 def cmd_evaluate_v1(args: argparse.Namespace) -> int:
     """``track-env evaluate --env-id …-v1``."""
     from agents.evaluate import TUNED_RULES_FILE  # noqa: PLC0415
@@ -81,6 +104,7 @@ def cmd_evaluate_v1(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
     reference = _reference(args, policies, tuned_data)
+    groups = _groups(args, policies, reference)
     for kind in sorted(set(tuned) & set(policies)):
         print(f"{kind}: tuned parameters {tuned[kind]} from {tuned_path}", file=sys.stderr)
     tuned_env = tuned_data.get("env", {})
@@ -105,7 +129,7 @@ def cmd_evaluate_v1(args: argparse.Namespace) -> int:
             )
     except ValueError as exc:  # a file of another env / policy, a model of another space
         raise CommandError(str(exc)) from exc
-    summary = summarise_v1(records, list(policies), seeds, reference)
+    summary = summarise_v1(records, list(policies), seeds, reference, groups=groups)
     meta = {
         "env": json.loads(factory.key()),
         "policies": {
