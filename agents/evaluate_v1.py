@@ -206,6 +206,11 @@ def policies_from_names_v1(
             label, spec = name, RuleSpecV1(name, dict(tuned.get(name, {})))
         else:
             label, spec = _model_spec(name)
+        if label in out and out[label] != spec:
+            raise ValueError(
+                f"policy {name!r}: its label {label!r} is already another policy's "
+                f"({out[label]}); rename one file, or copy it to agents/zoo/NAME and give zoo:NAME"
+            )
         if label in out:
             raise ValueError(f"policy {name!r} given twice (label {label!r})")
         out[label] = spec

@@ -178,6 +178,13 @@ def test_policy_names_rules_zoo_and_paths(tmp_path):
     model.parent.mkdir()
     model.write_bytes(b"x")
     assert policies_from_names_v1([str(model)]) == {"run/model": str(model.resolve())}
+    other = tmp_path / "seed1" / "checkpoints" / "model_8_steps.zip"
+    again = tmp_path / "seed2" / "checkpoints" / "model_8_steps.zip"
+    for path in (other, again):
+        path.parent.mkdir(parents=True)
+        path.write_bytes(b"x")
+    with pytest.raises(ValueError, match="label 'model_8_steps' is already another policy's"):
+        policies_from_names_v1([str(other), str(again)])
 
 
 def test_a_model_is_the_same_policy_by_content_wherever_it_lies(tmp_path):
