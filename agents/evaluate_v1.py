@@ -169,7 +169,9 @@ def _model_spec(name: str) -> tuple[str, str]:
         model = ZOO_DIR / zoo / "model.zip"
         if not zoo or not model.is_file():
             have = (
-                sorted(p.name for p in ZOO_DIR.iterdir() if p.is_dir()) if ZOO_DIR.is_dir() else []
+                sorted(p.name for p in ZOO_DIR.iterdir() if (p / "model.zip").is_file())
+                if ZOO_DIR.is_dir()
+                else []
             )
             raise ValueError(
                 f"policy {name!r}: no {model} (zoo policies: {', '.join(have) or 'none yet'}; "
