@@ -23,7 +23,7 @@ import numpy as np
 
 from agents import plots
 from agents.episodes import METRICS, EpisodeResult
-from agents.run_stats import across_runs
+from agents.report_runs import groups_table, summarise_groups
 from agents.stats import MetricSummary, format_value, paired_difference
 from track_env.io.results import atomic_write_json
 
@@ -240,7 +240,7 @@ def summarise_v1(
         reference: the label every policy is compared with (the best tuned rule).
         bootstrap: resamples of the paired bootstrap CI (seeded; 0: none).
         groups: name → labels of one learner's training runs, pooled against ``reference``
-            (:func:`agents.run_stats.across_runs`).
+            (:func:`agents.report_runs.summarise_groups`).
 
     Returns:
         JSON-ready: ``reference``, ``seeds``, ``policies`` (label → ``total_cost``, ``return``,
@@ -281,32 +281,8 @@ def summarise_v1(
         }
     summary = {"reference": reference, "seeds": [int(s) for s in seeds], "policies": out}
     if groups:
-        summary["groups"] = _groups(groups, per, reference, bootstrap)
+        summary["groups"] = summarise_groups(groups, per, reference, bootstrap)
     return summary
-
-
-def _groups(
-    groups: Mapping[str, Sequence[str]],
-    per: Mapping[str, Sequence[Mapping[str, Any]]],
-    reference: str,
-    bootstrap: int,
-) -> dict[str, Any]:
-    """Name → the group's labels and runs summary (see :func:`summarise_v1`)."""
-    ref_cost = [r["total_cost"] for r in per[reference]]
-    out: dict[str, Any] = {}
-    for name, members in groups.items():
-        members = list(members)
-        bad = [m for m in members if m not in per or m == reference]
-        if not members or bad or len(set(members)) < len(members):
-            raise ValueError(
-                f"group {name!r} = {members}: needs ≥ 1 distinct label, each one of the "
-                f"evaluated policies other than the reference {reference!r} "
-                f"({', '.join(p for p in per if p != reference)})"
-            )
-        costs = [[r["total_cost"] for r in per[m]] for m in members]
-        runs = across_runs(costs, ref_cost, bootstrap=bootstrap).to_json()
-        out[name] = {"labels": members, **runs}
-    return out
 
 
 _MEANS_V1 = ("possessions", "inspections", "invalid_actions", "steps", "years")
@@ -351,33 +327,8 @@ def paired_table(summary: Mapping[str, Any]) -> str:
         "means per episode; safety ends are counted.",
     ]
     if summary.get("groups"):
-        lines += ["", *_groups_table(summary["groups"], ref)]
+        lines += ["", *groups_table(summary["groups"], ref)]
     return "\n".join(lines)
-
-
-def _groups_table(groups: Mapping[str, Any], reference: str) -> list[str]:
-    lines = [
-        "| learner (runs) | Δ vs reference | t-CI over runs | two-way bootstrap 95 % | Δ % "
-        "| runs cheaper | Δ per run |",
-        "|---|---:|---:|---:|---:|---:|---:|",
-    ]
-    for name, g in groups.items():
-        lo, hi, b_lo, b_hi = g["low"], g["high"], g["bootstrap_low"], g["bootstrap_high"]
-        t_ci = "–" if lo is None else f"[{format_value(lo)}, {format_value(hi)}]"
-        boot = "–" if b_lo is None else f"[{format_value(b_lo)}, {format_value(b_hi)}]"
-        rel = "–" if g["relative"] is None else f"{100 * g['relative']:+.1f} %"
-        each = ", ".join(format_value(d) for d in g["run_mean_diffs"])
-        lines.append(
-            f"| {name} ({g['runs']}) | {format_value(g['mean_diff'])} | {t_ci} | {boot} | {rel} "
-            f"| {g['runs_cheaper']} of {g['runs']} | {each} |"
-        )
-    lines += [
-        "",
-        f"A learner's training runs pooled against `{reference}`: Δ = mean over runs and "
-        "episodes; the t-CI is over the runs' mean Δ (runs − 1 degrees of freedom); the "
-        "bootstrap draws runs and episodes (an episode for all runs at once).",
-    ]
-    return lines
 
 
 def episodes_csv_v1(records: Sequence[Mapping[str, Any]]) -> str:

@@ -25,13 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.stats import MetricSummary
+from agents.stats import DifferenceInterval, MetricSummary, json_figures
 
 __all__ = ["RunsSummary", "across_runs"]
 
 
 @dataclass(frozen=True)
-class RunsSummary:
+class RunsSummary(DifferenceInterval):
     """Mean paired difference of K runs against one reference over the same N episodes.
 
     Attributes:
@@ -39,7 +39,8 @@ class RunsSummary:
         n: N, the evaluation episodes per run.
         mean_diff: mean of the K × N differences [the costs' unit] (= the mean of run means).
         run_mean_diffs: each run's mean difference, in the order given.
-        half_width: half-width of the t-interval over the run means (NaN for K = 1).
+        half_width: half-width of the t-interval over the run means (NaN for K = 1); ``low``,
+            ``high`` and ``relative`` as :class:`~agents.stats.DifferenceInterval`.
         reference_mean: the reference's mean over the N episodes.
         bootstrap_low: lower end of the two-way bootstrap 95 % interval (NaN when not computed,
             or for K = 1 and N = 1).
@@ -56,36 +57,17 @@ class RunsSummary:
     bootstrap_high: float = math.nan
 
     @property
-    def low(self) -> float:
-        """Lower end of the t-interval over runs."""
-        return self.mean_diff - self.half_width
-
-    @property
-    def high(self) -> float:
-        """Upper end of the t-interval over runs."""
-        return self.mean_diff + self.half_width
-
-    @property
-    def relative(self) -> float:
-        """``mean_diff / reference_mean`` (NaN for a zero reference mean)."""
-        return self.mean_diff / self.reference_mean if self.reference_mean != 0.0 else math.nan
-
-    @property
     def runs_cheaper(self) -> int:
         """Runs whose mean difference is below zero."""
         return sum(d < 0.0 for d in self.run_mean_diffs)
 
     def to_json(self) -> dict[str, float | int | list[float] | None]:
         """A strict-JSON mapping (NaN as ``None``), derived figures included."""
-        out: dict[str, float | int | list[float] | None] = {}
-        for key in (
+        keys = (
             "runs", "n", "mean_diff", "half_width", "low", "high", "reference_mean", "relative",
             "bootstrap_low", "bootstrap_high", "runs_cheaper",
-        ):  # fmt: skip
-            v = getattr(self, key)
-            out[key] = v if isinstance(v, int) or math.isfinite(v) else None
-        out["run_mean_diffs"] = list(self.run_mean_diffs)
-        return out
+        )  # fmt: skip
+        return {**json_figures(self, keys), "run_mean_diffs": list(self.run_mean_diffs)}
 
 
 def across_runs(

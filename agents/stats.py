@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MetricSummary", "PairedSummary", "format_value", "paired_difference"]
+__all__ = [
+    "DifferenceInterval",
+    "MetricSummary",
+    "PairedSummary",
+    "format_value",
+    "json_figures",
+    "paired_difference",
+]
 
 
 @dataclass(frozen=True)
@@ -63,8 +70,44 @@ class MetricSummary:
         return f"{fmt.format(self.mean)} ± {fmt.format(self.half_width)}"
 
 
+class DifferenceInterval:
+    """The t-interval's ends and the relative difference of a difference summary.
+
+    For classes with ``mean_diff``, ``half_width`` and ``reference_mean``: :class:`PairedSummary`
+    and the runs summary of :mod:`agents.run_stats`.
+    """
+
+    mean_diff: float
+    half_width: float
+    reference_mean: float
+
+    @property
+    def low(self) -> float:
+        """Lower end of the t-interval."""
+        return self.mean_diff - self.half_width
+
+    @property
+    def high(self) -> float:
+        """Upper end of the t-interval."""
+        return self.mean_diff + self.half_width
+
+    @property
+    def relative(self) -> float:
+        """``mean_diff / reference_mean`` (NaN for a zero reference mean); −0.1: 10 % cheaper."""
+        return self.mean_diff / self.reference_mean if self.reference_mean != 0.0 else math.nan
+
+
+def json_figures(obj: object, keys: Sequence[str]) -> dict[str, float | int | None]:
+    """``obj``'s attributes ``keys`` as strict JSON: a non-finite float becomes ``None``."""
+    out: dict[str, float | int | None] = {}
+    for key in keys:
+        v = getattr(obj, key)
+        out[key] = v if isinstance(v, int) or math.isfinite(v) else None
+    return out
+
+
 @dataclass(frozen=True)
-class PairedSummary:
+class PairedSummary(DifferenceInterval):
     """Mean paired difference ``costs − reference_costs`` over the same seeds, with 95 % CIs.
 
     Sign: a negative difference means the policy is cheaper than the reference.
@@ -89,21 +132,6 @@ class PairedSummary:
     bootstrap_high: float = math.nan
 
     @property
-    def low(self) -> float:
-        """Lower end of the t-interval."""
-        return self.mean_diff - self.half_width
-
-    @property
-    def high(self) -> float:
-        """Upper end of the t-interval."""
-        return self.mean_diff + self.half_width
-
-    @property
-    def relative(self) -> float:
-        """``mean_diff / reference_mean`` (NaN for a zero reference mean); −0.1: 10 % cheaper."""
-        return self.mean_diff / self.reference_mean if self.reference_mean != 0.0 else math.nan
-
-    @property
     def relative_low(self) -> float:
         """Lower end of the t-interval over the reference mean (the reference mean as fixed)."""
         return self.low / self.reference_mean if self.reference_mean != 0.0 else math.nan
@@ -120,15 +148,11 @@ class PairedSummary:
 
     def to_json(self) -> dict[str, float | int | bool | None]:
         """A strict-JSON mapping (NaN as ``None``), derived figures included."""
-        out: dict[str, float | int | bool | None] = {}
-        for key in (
+        keys = (
             "n", "mean_diff", "std_diff", "half_width", "low", "high", "reference_mean",
             "relative", "relative_low", "relative_high", "bootstrap_low", "bootstrap_high",
-        ):  # fmt: skip
-            v = getattr(self, key)
-            out[key] = v if isinstance(v, int) or math.isfinite(v) else None
-        out["excludes_zero"] = self.excludes_zero
-        return out
+        )  # fmt: skip
+        return {**json_figures(self, keys), "excludes_zero": self.excludes_zero}
 
 
 def paired_difference(
