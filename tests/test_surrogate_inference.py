@@ -42,17 +42,25 @@ def _inputs(seed: int, count: int, n: int = 159) -> tuple[torch.Tensor, torch.Te
 
 
 def test_inference_net_equals_the_modules_to_float32_rounding(nets):
+    """Both float32 paths against the modules in float64: each within float32's rounding.
+
+    Compared with each other the two float32 paths may differ by the sum of their roundings
+    (1.03e-6 of a channel's magnitude on an AMD EPYC, 2026-12-22), so the reference is the
+    float64 evaluation, which neither path's summation order can move.
+    """
     net, fast = nets
     x, mask = _inputs(0, 12)
     with torch.inference_mode():
         ref_p, ref_s = net(x, mask)
+        exact_p, exact_s = copy.deepcopy(net).double()(x.double(), mask)
     got_p, got_s = fast(x, mask)
     assert got_p.shape == ref_p.shape and got_s.shape == ref_s.shape
-    for got, ref in ((got_p, ref_p), (got_s, ref_s)):
-        got, ref = got.numpy(), ref.numpy()
-        # per output channel: within 1e-6 of the channel's magnitude
-        scale = np.abs(ref).max(axis=(0, 2) if ref.ndim == 3 else 0, keepdims=True)
-        assert np.all(np.abs(got - ref) <= 1e-6 * scale)
+    for got, ref, exact in ((got_p, ref_p, exact_p), (got_s, ref_s, exact_s)):
+        got, ref, exact = got.numpy(), ref.numpy(), exact.numpy()
+        # per output channel: within 1e-6 of the channel's magnitude, for both float32 paths
+        scale = np.abs(exact).max(axis=(0, 2) if exact.ndim == 3 else 0, keepdims=True)
+        assert np.all(np.abs(got - exact) <= 1e-6 * scale)
+        assert np.all(np.abs(ref - exact) <= 1e-6 * scale)
         assert not np.array_equal(got, np.zeros_like(got))
 
 
