@@ -13,7 +13,23 @@ from typing import Any
 from agents.run_stats import across_runs
 from agents.stats import format_value
 
-__all__ = ["groups_table", "summarise_groups"]
+__all__ = ["check_group", "groups_table", "summarise_groups"]
+
+
+def check_group(name: str, members: Sequence[str], labels: Sequence[str], reference: str) -> None:
+    """Refuse a group that is empty, repeats a label, or names the reference or an unknown label.
+
+    Raises:
+        ValueError: naming the group, what is wrong, and the labels it may hold.
+    """
+    allowed = [p for p in labels if p != reference]
+    bad = [m for m in members if m not in allowed]
+    if not members or bad or len(set(members)) < len(members):
+        what = "no label" if not members else f"label {bad[0]!r}" if bad else "a label repeated"
+        raise ValueError(
+            f"group {name!r} = {list(members)}: {what}; each label once, one of the evaluated "
+            f"policies other than the reference {reference!r}: {', '.join(allowed) or 'none'}"
+        )
 
 
 def summarise_groups(
@@ -31,20 +47,13 @@ def summarise_groups(
         bootstrap: two-way bootstrap resamples (seeded; 0: none).
 
     Raises:
-        ValueError: a group that is empty, repeats a label, or names the reference or a label
-            not in ``per``.
+        ValueError: a group :func:`check_group` refuses.
     """
     ref_cost = [r["total_cost"] for r in per[reference]]
     out: dict[str, Any] = {}
     for name, members in groups.items():
         members = list(members)
-        bad = [m for m in members if m not in per or m == reference]
-        if not members or bad or len(set(members)) < len(members):
-            raise ValueError(
-                f"group {name!r} = {members}: needs ≥ 1 distinct label, each one of the "
-                f"evaluated policies other than the reference {reference!r} "
-                f"({', '.join(p for p in per if p != reference)})"
-            )
+        check_group(name, members, list(per), reference)
         costs = [[r["total_cost"] for r in per[m]] for m in members]
         runs = across_runs(costs, ref_cost, bootstrap=bootstrap).to_json()
         out[name] = {"labels": members, **runs}

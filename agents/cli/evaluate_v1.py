@@ -57,6 +57,8 @@ def _reference(args: argparse.Namespace, policies: dict, tuned_data: dict) -> st
 
 def _groups(args: argparse.Namespace, policies: dict, reference: str) -> dict[str, list[str]]:
     """``--group NAME=LABEL+LABEL…`` → name → labels: evaluated policies, not the reference."""
+    from agents.report_runs import check_group  # noqa: PLC0415
+
     out: dict[str, list[str]] = {}
     for text in args.group or []:
         name, sep, rest = text.partition("=")
@@ -66,14 +68,10 @@ def _groups(args: argparse.Namespace, policies: dict, reference: str) -> dict[st
             raise UsageError(f"--group {text!r}: must be NAME=LABEL+LABEL… (e.g. ppo=zoo:a+zoo:b)")
         if name in out:
             raise UsageError(f"--group {text!r}: group {name!r} given twice")
-        allowed = [p for p in policies if p != reference]
-        bad = [m for m in members if m not in allowed]
-        if bad or len(set(members)) < len(members):
-            raise UsageError(
-                f"--group {text!r}: {'label ' + repr(bad[0]) if bad else 'a label repeated'}; "
-                f"each LABEL once, one of the evaluated policies but the reference: "
-                f"{', '.join(allowed) or 'none'}"
-            )
+        try:  # before any episode runs
+            check_group(name, members, list(policies), reference)
+        except ValueError as exc:
+            raise UsageError(f"--group {text!r}: {exc}") from exc
         out[name] = members
     return out
 
