@@ -15,9 +15,10 @@ the neighbours are generated again, until none is cheaper or the budget is spent
 
 A neighbour shares the episode up to its first changed epoch with the current plan; the
 runner keeps a snapshot (deep copy) of the env at every epoch of the current plan's episode
-and runs only the rest. Resumed copies reproduce a fresh run's costs to ~1e-12 relative,
-not bit for bit (copied arrays change floating-point summation order in the FFTs and BLAS),
-so the plan found is re-run from ``reset(seed)`` and that fresh cost is the one reported.
+and runs only the rest. Resumed copies reproduce a fresh run's costs bit for bit (the
+physics keeps only contiguous arrays, so a copy takes the same BLAS kernels; before, copies
+drifted by up to 2e-6 relative); the plan found is still re-run from ``reset(seed)``, and
+that fresh cost is the one reported, as a check that costs one episode.
 
 Life-cycle cost: sum of :data:`agents.headroom.COST_TERMS` over the episode (lower is better).
 """
@@ -164,8 +165,7 @@ class TimedEpisode:
 
         ``work``: the possessions of ``plan`` done with another recipe than the rule's.
         ``fresh``: on a new ``reset(seed)`` env instead, without snapshots and not counted in
-        the search's budget (the cost a plan is reported with: a resumed copy agrees only to
-        ~1e-11, its arrays' summation order changed).
+        the search's budget (the cost a plan is reported with; a resumed copy gives the same).
 
         Raises:
             ValueError: ``work`` on epochs outside ``plan``, or an index with no recipe.

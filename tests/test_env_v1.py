@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import pickle
 import warnings
@@ -311,6 +312,32 @@ def test_events_enter_the_settlement_and_are_hidden_draws():
     expected = env.events.settlement(env.years, spring_x)
     assert expected.max() > 1e-3
     np.testing.assert_array_equal(env.state.external_settlement, expected)
+
+
+def steps_of(env, actions):
+    out = []
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        out.append((flatten_observation(obs), r, info["iterations"], info["years"]))
+    return out
+
+
+@pytest.mark.slow
+def test_a_copied_env_runs_bit_for_bit_like_the_original():
+    # Snapshots (hindsight search, pickled workers) must not move the numbers: a deep copy
+    # lays arrays out anew, and a strided view vs its contiguous copy took different BLAS
+    # dot kernels (1e-16 per call, 2e-6 on an episode's cost on an AMD EPYC) until the
+    # physics kept only contiguous arrays.
+    env = make_env()
+    env.reset(seed=7)
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    actions = [make_action(CAMPAIGN_POSSESSION, [SEG_LIFT_RESHIM] * N), NOTHING, NOTHING]
+    expect = steps_of(env, actions)
+    assert sum(len(s[2]) for s in expect) > 5  # several settlement iterations to diverge in
+    for clone in copies:
+        for x, y in zip(expect, steps_of(clone, actions), strict=True):
+            np.testing.assert_array_equal(x[0], y[0])
+            assert repr(x[1:]) == repr(y[1:])
 
 
 @pytest.mark.slow

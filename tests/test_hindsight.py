@@ -101,12 +101,10 @@ def test_timed_plans_reproduce_the_rule_and_resume_like_a_fresh_run():
     assert run.possessions == epochs and len(run.snapshots) == 4
     later = episode.run(frozenset({0, 3}), base=run)  # resumed at epoch 2
     assert episode.epochs_run == 4 + 2
-    # resuming from a snapshot gives the run from the reset state's copy, to the bit ...
+    # resuming from a snapshot gives the run from the reset state's copy, and a fresh reset,
+    # to the bit (tests/test_env_v1.py::test_a_copied_env_runs_bit_for_bit_like_the_original)
     assert later.cost == episode.run(frozenset({0, 3})).cost
-    # ... and a fresh reset agrees with a copy to floating point only: deep copies change the
-    # arrays' summation order. Measured: ~1e-11 on earlier machines, 2.1e-6 on an AMD EPYC
-    # (2026-12-22; both copies bit-stable run to run). Reported plans use fresh costs.
-    assert later.cost == pytest.approx(episode.fresh_cost(frozenset({0, 3})), rel=1e-5)
+    assert later.cost == episode.fresh_cost(frozenset({0, 3}))
     assert later.cost != pytest.approx(run.cost, rel=1e-6)
     # the deep recipe lifts more segments at t = 0; resumed at epoch 2 it agrees with a fresh run
     env, obs0 = run.snapshots[0]

@@ -149,7 +149,9 @@ class SubgradeColumns:
                 )
             top += layer.thickness
             weight_above += layer.thickness * layer.unit_weight
-        arr = np.array(rows, dtype=float).T
+        # one contiguous row per quantity: a strided view (a column of ``rows``) takes
+        # another BLAS dot kernel than its deep copy does, so a copied env would drift ~1e-16
+        arr = np.ascontiguousarray(np.array(rows, dtype=float).T)
         strength = arr[5]
         if params.static_strength_model == "mohr_coulomb":
             strength = mohr_coulomb_strength(arr[6], arr[7], arr[8])

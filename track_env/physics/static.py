@@ -123,7 +123,7 @@ class StaticSolver:
         # The contact set only touches the slab block: eliminate the rail once (Schur
         # complement), so each active-set iteration solves a slab-sized system.
         self._rail_chol = scipy.linalg.cho_factor(k_lin[:n_r, :n_r])
-        self._k_br = k_lin[n_r:, :n_r]
+        self._k_br = np.ascontiguousarray(k_lin[n_r:, :n_r])  # own memory: see settlement.py
         self._rail_from_slab = scipy.linalg.cho_solve(self._rail_chol, k_lin[:n_r, n_r:])
         self._schur = k_lin[n_r:, n_r:] - self._k_br @ self._rail_from_slab
         self._last_active: np.ndarray | None = None  # warm start only; the solution is unique
