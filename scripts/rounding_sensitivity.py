@@ -1,0 +1,178 @@
+r"""How much do episode costs move when only the floating-point rounding changes?
+
+The physics is deterministic on one machine, but its BLAS calls (the static solver, the stress
+attenuation, the column sums) take the kernels OpenBLAS picks for the CPU, and kernels sum in
+different orders. This script runs the same ``track-env evaluate`` command once per OpenBLAS
+kernel (``OPENBLAS_CORETYPE``, checked in a subprocess before any episode) and compares the
+episodes paired by policy and seed: how many change, by how much, and the *best-of-K* figure —
+the mean saving from picking, per seed, the cheapest of the K roundings of the same policy.
+That figure is what a search over many plans per episode can win from rounding alone, with
+no decision a policy could make; it is a floor for reading hindsight references and small
+learner differences::
+
+    python scripts/rounding_sensitivity.py --kernels Haswell,Sandybridge --out results/rounding \
+        -- --env-id TrackMaintenanceFast-v1 --seeds 50 --workers 2 \
+           --tuned agents/zoo/tuned_rules_v1.json --policies condition_horizon
+
+Each kernel's episodes go to ``OUT/<kernel>/`` (``evaluate`` resumes them); the comparison
+goes to ``OUT/summary.json``. Kernel names are OpenBLAS's (x86-64: Haswell, Sandybridge,
+Nehalem, Prescott, SkylakeX on AVX-512 CPUs, Zen); the first is the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+_PROBE = (
+    "import numpy, threadpoolctl\n"
+    "info = threadpoolctl.threadpool_info()\n"
+    "blas = [i for i in info if i.get('internal_api') == 'openblas']\n"
+    "print(';'.join(str(i.get('architecture')) for i in blas))"
+)
+CHANGED_REL = 1e-9
+"""Relative cost difference above which an episode counts as changed."""
+
+
+def kernel_in_use(kernel: str) -> str:
+    """The OpenBLAS kernel a fresh interpreter runs with ``OPENBLAS_CORETYPE=kernel``.
+
+    Raises:
+        ValueError: numpy does not use OpenBLAS here, or the kernel asked for is not the one
+            it picks (an unknown name, or one this CPU cannot run).
+    """
+    env = {**os.environ, "OPENBLAS_CORETYPE": kernel}
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, check=True
+    ).stdout.strip()
+    if not out:
+        raise ValueError("numpy's BLAS here is not OpenBLAS: OPENBLAS_CORETYPE has no effect")
+    got = out.split(";")[0]
+    if got.lower() != kernel.lower():
+        raise ValueError(
+            f"--kernels: OPENBLAS_CORETYPE={kernel!r} runs kernel {got!r} on this machine; "
+            "name kernels this CPU can run (x86-64: Haswell, Sandybridge, Nehalem, Prescott)"
+        )
+    return got
+
+
+def episode_costs(folder: Path) -> dict[tuple[str, int], float]:
+    """``(label, seed) → total_cost`` from an ``evaluate`` folder's ``episodes.jsonl``."""
+    costs = {}
+    with (folder / "episodes.jsonl").open() as fh:
+        for line in fh:
+            if line.strip():
+                rec = json.loads(line)
+                costs[(rec["label"], int(rec["seed"]))] = float(rec["total_cost"])
+    return costs
+
+
+def compare(costs: Mapping[str, Mapping[tuple[str, int], float]]) -> dict:
+    """Episodes of the same policy and seed under each kernel, against the first kernel.
+
+    Args:
+        costs: ``kernel → {(label, seed): cost}``, the reference kernel first; every kernel
+            must hold the same episodes.
+
+    Returns:
+        Per label: ``episodes``, ``reference_mean``, per other kernel ``changed`` (relative
+        difference > :data:`CHANGED_REL`), ``max_relative`` and ``mean_relative`` (of the
+        mean cost), and over all kernels ``best_of_k`` / ``worst_of_k``: the mean of the
+        per-seed cheapest / dearest cost relative to the reference mean (negative: cheaper).
+
+    Raises:
+        ValueError: fewer than two kernels, or kernels with different episodes.
+    """
+    names = list(costs)
+    if len(names) < 2:
+        raise ValueError(f"--kernels: {names}: compare needs at least two kernels")
+    keys = set(costs[names[0]])
+    for k in names[1:]:
+        if set(costs[k]) != keys:
+            missing = sorted(keys ^ set(costs[k]))[:3]
+            raise ValueError(f"kernel {k!r} holds other episodes than {names[0]!r}: {missing}")
+    out = {}
+    for label in sorted({lab for lab, _ in keys}):
+        seeds = sorted(s for lab, s in keys if lab == label)
+        table = np.array([[costs[k][(label, s)] for s in seeds] for k in names])
+        ref = table[0]
+        rel = (table[1:] - ref) / ref
+        out[label] = {
+            "episodes": len(seeds),
+            "reference_kernel": names[0],
+            "reference_mean": float(ref.mean()),
+            "kernels": {
+                k: {
+                    "changed": int(np.count_nonzero(np.abs(rel[i]) > CHANGED_REL)),
+                    "max_relative": float(np.max(np.abs(rel[i]))),
+                    "mean_relative": float(table[i + 1].mean() / ref.mean() - 1.0),
+                }
+                for i, k in enumerate(names[1:])
+            },
+            "best_of_k": float(table.min(axis=0).mean() / ref.mean() - 1.0),
+            "worst_of_k": float(table.max(axis=0).mean() / ref.mean() - 1.0),
+        }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    ours, evaluate_args = (
+        (argv[: argv.index("--")], argv[argv.index("--") + 1 :]) if "--" in argv else (argv, [])
+    )
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument(
+        "--kernels", default="Haswell,Sandybridge", help="OpenBLAS kernels, reference first"
+    )
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args(ours)
+    if not evaluate_args or "--out" in evaluate_args:
+        ap.error("give the evaluate arguments after '--', without --out (the script sets it)")
+    kernels = [k.strip() for k in args.kernels.split(",") if k.strip()]
+    if len(kernels) < 2 or len(set(kernels)) != len(kernels):
+        ap.error(f"--kernels {args.kernels!r}: at least two different kernels")
+    try:
+        for k in kernels:
+            kernel_in_use(k)
+    except ValueError as err:
+        ap.error(str(err))
+    costs = {}
+    for k in kernels:
+        folder = args.out / k
+        cmd = [
+            sys.executable,
+            "-m",
+            "track_env.cli",
+            "evaluate",
+            *evaluate_args,
+            "--out",
+            str(folder),
+        ]
+        print(f"[{k}] {' '.join(cmd[2:])}", flush=True)
+        subprocess.run(cmd, env={**os.environ, "OPENBLAS_CORETYPE": k}, check=True)
+        costs[k] = episode_costs(folder)
+    summary = {"kernels": kernels, "evaluate": evaluate_args, "policies": compare(costs)}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    for label, s in summary["policies"].items():
+        per = ", ".join(
+            f"{k}: {v['changed']} changed, max {v['max_relative']:.1e}, "
+            f"mean {v['mean_relative']:+.2%}"
+            for k, v in s["kernels"].items()
+        )
+        print(
+            f"{label}: {s['episodes']} episodes; {per}; best of {len(kernels)} "
+            f"{s['best_of_k']:+.2%}, worst {s['worst_of_k']:+.2%}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
