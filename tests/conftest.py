@@ -7,6 +7,7 @@ a cached system (its public API is read-only: conditions are new objects).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Callable
 from functools import cache
@@ -27,6 +28,20 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 def repo_root() -> Path:
     """The repository root (holds README.md, configs/, scripts/)."""
     return REPO_ROOT
+
+
+@pytest.fixture(scope="session")
+def load_script():
+    """``load_script("name.py")``: a module of ``scripts/`` (they are not a package)."""
+
+    def load(filename: str):
+        path = REPO_ROOT / "scripts" / filename
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
 
 
 @cache

@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import pytest
 
 
 @pytest.fixture(scope="module")
-def script(repo_root):
-    spec = importlib.util.spec_from_file_location(
-        "rs", repo_root / "scripts" / "rounding_sensitivity.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def script(load_script):
+    return load_script("rounding_sensitivity.py")
 
 
 def test_compare_counts_changes_and_the_best_and_worst_of_k(script):

@@ -2,24 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import pytest
 
 
-def _script(repo_root):
-    spec = importlib.util.spec_from_file_location(
-        "rv", repo_root / "scripts" / "rule_variant_v1.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.mark.slow
-def test_sweep_pairs_each_value_against_the_tuned_rule_and_resumes(repo_root, tmp_path):
-    script = _script(repo_root)
+def test_sweep_pairs_each_value_against_the_tuned_rule_and_resumes(load_script, tmp_path):
+    script = load_script("rule_variant_v1.py")
     # 1-year episodes: the horizon rule's 3-year cutoff leaves only its t = 0 decision
     argv = ["--param", "reshim_only_years", "--seeds", "2", "--horizon-years", "1.0"]
     assert script.main([*argv, "--values", "0,40", "--out", str(tmp_path)]) == 0
@@ -34,8 +24,8 @@ def test_sweep_pairs_each_value_against_the_tuned_rule_and_resumes(repo_root, tm
     assert (tmp_path / "episodes.jsonl").read_text().splitlines() == lines
 
 
-def test_bad_parameter_or_value_is_refused_before_any_episode(repo_root, tmp_path, capsys):
-    script = _script(repo_root)
+def test_bad_parameter_or_value_is_refused_before_any_episode(load_script, tmp_path, capsys):
+    script = load_script("rule_variant_v1.py")
     for bad in (
         ["--param", "no_such_key", "--values", "1"],
         ["--param", "reshim_only_years", "--values", "-1"],
