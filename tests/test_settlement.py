@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -181,3 +182,21 @@ def test_weak_zone_keeps_settling_faster_than_uniform_soil(law, factor):
 
     uniform, weak = change(1.0), change(0.7)
     assert weak > factor * uniform
+
+
+def test_columns_hold_contiguous_arrays_so_a_copy_sums_alike():
+    # a strided view and its (contiguous) deep copy take different BLAS dot kernels, which
+    # differ in the last bit; the long-term loop grew that to 2e-6 of an episode's cost
+    params = SettlementModelParams(
+        layers=(
+            SoilLayer("top", 0.4, a=0.64, b=0.10, m=1.7, static_strength=5e5, sublayers=4),
+            SoilLayer("bottom", 2.3, a=1.1, b=0.16, m=2.0, static_strength=2.5e5, sublayers=6),
+        ),
+    )
+    col = SubgradeColumns.from_params(params, 0.65 * np.arange(1, 6), 0.65, 3.4)
+    for name in ("thickness", "depth", "a", "b", "m", "static_strength"):
+        assert getattr(col, name).flags.c_contiguous, name
+    strain = np.random.default_rng(0).uniform(0.0, 0.5, (400, col.thickness.size))
+    copied = copy.deepcopy(col)
+    rows = [col.settlement(s[None, :])[0] for s in strain]
+    assert rows == [copied.settlement(s[None, :])[0] for s in strain]
