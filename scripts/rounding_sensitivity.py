@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.headroom import load_records
+
 _PROBE = (
     "import numpy, threadpoolctl\n"
     "info = threadpoolctl.threadpool_info()\n"
@@ -65,13 +67,8 @@ def kernel_in_use(kernel: str) -> str:
 
 def episode_costs(folder: Path) -> dict[tuple[str, int], float]:
     """``(label, seed) → total_cost`` from an ``evaluate`` folder's ``episodes.jsonl``."""
-    costs = {}
-    with (folder / "episodes.jsonl").open() as fh:
-        for line in fh:
-            if line.strip():
-                rec = json.loads(line)
-                costs[(rec["label"], int(rec["seed"]))] = float(rec["total_cost"])
-    return costs
+    records = load_records(folder / "episodes.jsonl")
+    return {(r["label"], int(r["seed"])): float(r["total_cost"]) for r in records}
 
 
 def compare(costs: Mapping[str, Mapping[tuple[str, int], float]]) -> dict:
