@@ -48,6 +48,7 @@ from track_env.env.scenario import (
 )
 from track_env.env.site import Recipe, Site, draw_site, site_config, site_events
 from track_env.env.step import epoch_end_years, horizon_reached
+from track_env.physics.pass_cache import CachedPassModel, PassCache
 from track_env.physics.track_params import NumericsParams
 from track_env.physics.validation import ConfigError
 
@@ -209,6 +210,7 @@ class TrackMaintenanceLineEnv(gym.Env):
     | observation_mode | "dict" | ``"dict"`` or ``"flat"`` |
     | render_mode | None | no rendering (None only) |
     | version | "line_v2" | the env config name whose config ``config`` overrides |
+    | pass_cache | None | a shared memo of passes (same results, for many plans per seed) |
 
     ## Version History
     * v2: the first line version (``configs/env/line_v2.yaml``, law ``default``).
@@ -223,8 +225,13 @@ class TrackMaintenanceLineEnv(gym.Env):
         observation_mode: str = "dict",
         render_mode: str | None = None,
         version: str = "line_v2",
+        pass_cache: PassCache | None = None,
     ) -> None:
         """Build the spaces and the base physics model (no episode yet: call ``reset``).
+
+        ``pass_cache``: a memo of vehicle passes shared by the sites (and by any env given
+        the same one), for studies that run many plans on one seed; results are bit for bit
+        those without it (:mod:`track_env.physics.pass_cache`).
 
         Raises:
             ConfigError: a bad config, override, numerics preset or version.
@@ -247,6 +254,7 @@ class TrackMaintenanceLineEnv(gym.Env):
         self.action_space = gym.spaces.MultiDiscrete(line_action_nvec(cfg.n_sites))
         self.observation_space = line_observation_space(cfg.n_sites, observation_mode)
         self._reference_stress: float | None = None
+        self.pass_cache = pass_cache
         self.sites: list[Site] | None = None
 
     # ------------------------------------------------------------------------------------
@@ -309,7 +317,11 @@ class TrackMaintenanceLineEnv(gym.Env):
                 events,
                 cfg.n_segments,
                 reference_stress=self._reference_stress,
+                first_pass=self.pass_cache is None,
             )
+            if self.pass_cache is not None:
+                site.sim.pass_model = CachedPassModel(site.sim.pass_model, self.pass_cache)
+                site.start()
             self._reference_stress = site.sim.reference_stress
             sites.append(site)
         self.sites = sites

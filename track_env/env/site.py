@@ -258,6 +258,10 @@ class Site:
         self.last_pass: PassResult = yield self._request(self.state)
         self.profile = TrackProfile.from_pass(self.last_pass)
 
+    def start(self) -> None:
+        """Run the episode's first pass now (a site built with ``first_pass=False``)."""
+        self._drive(self.start_gen())
+
     # ------------------------------------------------------------------------------------
     @property
     def speed_kmh(self) -> float | None:
