@@ -22,6 +22,7 @@ from track_env.physics.params import (
     VehicleParams,
 )
 from track_env.physics.static import StaticState
+from track_env.physics.stiffness import stiffness_profile
 from track_env.physics.system import PassResult, TrackCondition, TrackSystem
 
 __all__ = [
@@ -41,4 +42,5 @@ __all__ = [
     "TrackParams",
     "TrackSystem",
     "VehicleParams",
+    "stiffness_profile",
 ]

@@ -58,8 +58,8 @@ from track_env.physics.kernel_data import (  # noqa: F401  (re-exported: kernel.
     new_records,
 )
 from track_env.physics.modal_sums import _dst_pair, _fold, _four_wheel_sines, _interp, _wheel_sines
-from track_env.physics.soil_layer import soil_contact
-from track_env.physics.subgrade_contact import linear_gap_forces
+from track_env.physics.soil_layer import soil_contact_profile
+from track_env.physics.subgrade_contact import linear_gap_forces_profile
 
 GRAVITY = 9.81
 PSI = 0.5
@@ -108,15 +108,17 @@ def _at_supports(q, v, fold_index, fold_sign, amp, fold_q, fold_v, buf, z, zdot)
 
 @numba.njit(cache=True)
 def _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs,
-                    winkler, linear_gap):  # fmt: skip
+                    winkler, linear_gap, factor):  # fmt: skip
     """Subgrade reactions F_s (no tension), fastener forces F_p and net slab loads ``gs``.
 
     Without ``winkler`` the soil layer has already filled ``fs`` and ``gs``; with
     ``linear_gap`` the subgrade pressure is integrated over each spring's tributary length
-    (:func:`subgrade_contact.linear_gap_forces`) instead of taken at the spring.
+    (:func:`subgrade_contact.linear_gap_forces_profile`) instead of taken at the spring.
+    ``factor``: support stiffness factor per spring (empty: uniform k_s).
     """
+    uniform = factor.shape[0] == 0
     if winkler and linear_gap:
-        linear_gap_forces(k_s, c_s, settlement, bz, bv, fs)
+        linear_gap_forces_profile(k_s, factor, c_s, settlement, bz, bv, fs)
         for j in range(bz.shape[0]):
             gs[j] = -fs[j]
     elif winkler:
@@ -124,7 +126,8 @@ def _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv
             d = bz[j] - settlement[j]
             f = 0.0
             if d > 0.0:
-                f = k_s * d + c_s * bv[j]
+                k_j = k_s if uniform else k_s * factor[j]
+                f = k_j * d + c_s * bv[j]
                 if f < 0.0:
                     f = 0.0  # the subgrade damper must not pull
             fs[j] = f
@@ -313,6 +316,9 @@ def simulate(state, inputs, rec):
     k_p, c_p, k_s, c_s = sup.fastener_k, sup.fastener_c, sup.spring_k, sup.spring_c
     n_sub, shims, settlement = sup.springs_per_bay, sup.shims, sup.settlement
     layer, layer_k, linear_gap = sup.layer, sup.layer_constants, sup.linear_gap
+    k_factor = sup.spring_factor
+    if k_factor.shape[0] != 0 and k_factor.shape[0] != sup.settlement.shape[0]:
+        raise ValueError("Supports.spring_factor needs one value per subgrade spring (or none)")
     su, sv, sa = state.soil_u, state.soil_v, state.soil_a
     if layer and not su.shape[0] == sv.shape[0] == sa.shape[0] == sup.settlement.shape[0]:
         # numba does not check bounds: a missing soil state would corrupt memory
@@ -358,9 +364,10 @@ def simulate(state, inputs, rec):
         _at_supports(qr, vr, r_idx, r_sgn, amps[0], g1, g2, buf_f, rz, rv)
         _at_supports(qb, vb, b_idx, b_sgn, amps[1], g3, g4, buf_s, bz, bv)
         if layer:
-            soil_contact(layer_k, dt, step > 0, settlement, bz, bv, su, sv, sa, fs, gs, pen, base)
+            soil_contact_profile(layer_k, k_factor, dt, step > 0, settlement, bz, bv, su, sv, sa,
+                                 fs, gs, pen, base)  # fmt: skip
         _support_forces(k_p, c_p, k_s, c_s, n_sub, settlement, shims, rz, rv, bz, bv, fp, fs, gs,
-                        not layer, linear_gap)  # fmt: skip
+                        not layer, linear_gap, k_factor)  # fmt: skip
         _modal_forces(n_sub, fp, gs, buf_f, buf_s, qf, qg, zf, zs)
         _rail_accelerations(qr, r_w2, r_c, amps[0], r_idx, r_sgn, qf, wheel_load, wheel_sin, ar)
         _slab_accelerations(qb, b_w2, b_c, amps[1], b_idx, b_sgn, qg, ab)

@@ -74,6 +74,9 @@ class Supports(NamedTuple):
     # numerics.subgrade_contact 'linear_gap': pressure integrated over each spring's tributary
     # length with the gap linear between springs (subgrade_contact.py); False: point springs
     linear_gap: bool = False
+    # support stiffness factor at each spring (stiffness.py): spring j has spring_factor[j]·k_s
+    # (with the soil layer: its k_g and k_c); empty = uniform, the scalar path
+    spring_factor: np.ndarray = np.ones(0)
 
 
 class Contact(NamedTuple):

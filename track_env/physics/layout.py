@@ -246,11 +246,15 @@ def settlement_profile(config: ScenarioLike, layout: Layout) -> np.ndarray:
     )
 
 
-def max_angular_frequency(config: ScenarioLike, layout: Layout) -> float:
+def max_angular_frequency(
+    config: ScenarioLike, layout: Layout, stiffness_factor_max: float = 1.0
+) -> float:
     """Upper estimate of the highest natural angular frequency of the coupled model [rad/s].
 
     A Gershgorin-type bound per beam: highest bending mode + fastener (and subgrade) springs
     seen by that beam + the stiffened Hertz contact at three times the static wheel load.
+    ``stiffness_factor_max``: the largest support stiffness factor along the track
+    (:mod:`track_env.physics.stiffness`), which scales the subgrade springs.
     """
     tr = config.track
     length = layout.length
@@ -263,6 +267,7 @@ def max_angular_frequency(config: ScenarioLike, layout: Layout) -> float:
     alias_b = math.ceil(layout.slab_modes / (layout.n_springs + 1))
     k_p = tr.fastener.stiffness
     k_s = tr.subgrade.reaction_modulus * tr.concrete.support_width / 2 * layout.spring_spacing
+    k_s *= stiffness_factor_max
     g = hertz_coefficient(config.vehicle.wheel_radius, tr.hertz_coefficient_scale)
     k_h = hertz_stiffness(3.0 * config.vehicle.static_wheel_load, g)
     w2_rail = (

@@ -87,6 +87,16 @@ class Model:
     hertz_g: float  # [m/N^(2/3)]
     wheel_offsets: np.ndarray  # 4 offsets from the car centre [m]
     static_wheel_load: float  # [N]
+    # support stiffness along the track (stiffness.py): dimensionless factor of k_s at each
+    # subgrade spring, None = uniform (the scalar path, bit for bit the model without a profile)
+    spring_factor: np.ndarray | None = None
+
+    @property
+    def spring_stiffness(self) -> float | np.ndarray:
+        """k_s of each spring [N/m]: ``spring_k`` without a profile, else ``spring_k``·factor."""
+        if self.spring_factor is None:
+            return self.spring_k
+        return self.spring_k * self.spring_factor
 
     @property
     def n_dof(self) -> int:
@@ -119,8 +129,14 @@ def _shapes(x: np.ndarray, length: float, n_modes: int, amp: float) -> np.ndarra
     return np.where(inside, amp * np.sin(np.outer(x, k) * np.pi / length), 0.0)
 
 
-def build_model(config: ScenarioConfig) -> Model:
-    """Assemble the constant arrays of a scenario."""
+def build_model(config: ScenarioConfig, spring_factor: np.ndarray | None = None) -> Model:
+    """Assemble the constant arrays of a scenario.
+
+    Args:
+        config: the scenario.
+        spring_factor: support stiffness factor at each subgrade spring (dimensionless,
+            already checked, see :mod:`track_env.physics.stiffness`); None: uniform.
+    """
     layout = make_layout(config)
     tr, veh = config.track, config.vehicle
     length = layout.length
@@ -167,4 +183,5 @@ def build_model(config: ScenarioConfig) -> Model:
         hertz_g=hertz_coefficient(veh.wheel_radius, tr.hertz_coefficient_scale),
         wheel_offsets=np.array(veh.wheelset_offsets),
         static_wheel_load=veh.static_wheel_load,
+        spring_factor=spring_factor,
     )

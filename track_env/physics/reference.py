@@ -52,6 +52,8 @@ def reference_pass(
     lc, lt = m.half_bogie_spacing, m.half_wheelbase
     settle, shims = np.asarray(cond.settlement), np.asarray(cond.shims)
     linear_gap = system.config.numerics.subgrade_contact == "linear_gap"
+    # subgrade spring stiffness at each spring (a support stiffness profile, or all k_s)
+    k_nodes = np.full(lay.n_springs, m.spring_k) if m.spring_factor is None else m.spring_stiffness
     w0, w1 = lay.window
 
     def accel(xv, vv, qr, vr, qb, vb, t):
@@ -65,12 +67,9 @@ def reference_pass(
         fp = m.fastener_k * rel_z + m.fastener_c * rel_v
         zb, vbs = yb_s @ qb, yb_s @ vb
         if linear_gap:
-            fs = _linear_gap_forces(m.spring_k * (zb - settle), m.spring_k * (zb - settle)
-                                    + m.spring_c * vbs)  # fmt: skip
+            fs = _linear_gap_forces(k_nodes, zb - settle, m.spring_c * vbs)
         else:
-            fs = np.where(
-                zb > settle, np.maximum(m.spring_k * (zb - settle) + m.spring_c * vbs, 0), 0
-            )
+            fs = np.where(zb > settle, np.maximum(k_nodes * (zb - settle) + m.spring_c * vbs, 0), 0)
         ar = -m.rail_omega2 * qr + m.rail_weight - yr_f.T @ fp + phi.T @ p
         ab = -m.slab_omega2 * qb + m.slab_weight + yb_f.T @ fp - yb_s.T @ fs
         av = np.zeros(10)
@@ -138,18 +137,24 @@ def reference_pass(
     }
 
 
-def _linear_gap_forces(kc: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """``linear_gap`` spring forces from k_s·c and Q = k_s·c + c_s·ċ at the springs [N].
+def _linear_gap_forces(k: np.ndarray, c: np.ndarray, damper: np.ndarray) -> np.ndarray:
+    """``linear_gap`` spring forces [N] from the stiffness k_j, compression c_j and c_s·ċ_j.
 
-    Written apart from :func:`track_env.physics.subgrade_contact.linear_gap_forces`: in each
-    bay the part where both c and Q are positive is bounded by the roots of the two linear
-    functions, and the products with the two hat functions (quadratics in t) are integrated
-    by Simpson's rule on that part, which is exact for them.
+    Written apart from :func:`track_env.physics.subgrade_contact.linear_gap_forces_profile`:
+    each bay has the mean stiffness of its two springs, k_ab = (k_a + k_b)/2 (the half bays
+    beyond the ends their end spring's), Q = k_ab·c + c_s·ċ linear in it; the part where both
+    c and Q are positive is bounded by the roots of the two linear functions, and the
+    products with the two hat functions (quadratics in t) are integrated by Simpson's rule on
+    that part, which is exact for them.
     """
-    n = len(kc)
+    n = len(c)
     fs = np.zeros(n)
     ends = np.array([0, n - 1])
-    fs[ends] += 0.5 * np.where((kc[ends] > 0) & (q[ends] > 0), q[ends], 0.0)
+    q_end = k[ends] * c[ends] + damper[ends]
+    fs[ends] += 0.5 * np.where((c[ends] > 0) & (q_end > 0), q_end, 0.0)
+    k_bay = 0.5 * (k[:-1] + k[1:])
+    kca, kcb = k_bay * c[:-1], k_bay * c[1:]
+    qa, qb = kca + damper[:-1], kcb + damper[1:]
 
     def positive(fa, fb):
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -158,11 +163,10 @@ def _linear_gap_forces(kc: np.ndarray, q: np.ndarray) -> np.ndarray:
         hi = np.where(fb > 0, 1.0, np.where(fa > 0, root, 0.0))
         return lo, hi
 
-    lo1, hi1 = positive(kc[:-1], kc[1:])
-    lo2, hi2 = positive(q[:-1], q[1:])
+    lo1, hi1 = positive(kca, kcb)
+    lo2, hi2 = positive(qa, qb)
     lo, hi = np.maximum(lo1, lo2), np.minimum(hi1, hi2)
     width = np.maximum(hi - lo, 0.0)
-    qa, qb = q[:-1], q[1:]
     nodes = (lo, 0.5 * (lo + hi), hi)
     weights = (1 / 6, 4 / 6, 1 / 6)
     left = sum(w * (qa + (qb - qa) * t) * (1 - t) for w, t in zip(weights, nodes, strict=True))

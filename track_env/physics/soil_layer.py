@@ -79,27 +79,37 @@ def layer_constants(
 
 
 def initial_soil_state(
-    static_force: np.ndarray, constants: LayerConstants
+    static_force: np.ndarray, constants: LayerConstants, factor: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Soil displacement, velocity and acceleration in static equilibrium (u = F/k_g, at rest)."""
-    u = np.ascontiguousarray(np.asarray(static_force, dtype=float) / constants.ground_k)
+    """Soil displacement, velocity and acceleration in static equilibrium (u = F/k_g, at rest).
+
+    ``factor``: support stiffness factor per spring (k_g becomes f_j·k_g), None: uniform.
+    """
+    k_g = constants.ground_k if factor is None else constants.ground_k * np.asarray(factor)
+    u = np.ascontiguousarray(np.asarray(static_force, dtype=float) / k_g)
     return u, np.zeros_like(u), np.zeros_like(u)
 
 
 def check_time_step(
-    constants: LayerConstants, slab_mass_per_length: float, spring_spacing: float, dt: float
+    constants: LayerConstants,
+    slab_mass_per_length: float,
+    spring_spacing: float,
+    dt: float,
+    factor_max: float = 1.0,
 ) -> None:
     """Raise ``ConfigError`` if the slab on the contact springs is unstable at Δt.
 
     Bound: ω² ≈ k_c/(m_b·d_s), the half-track slab mass m_b per spring spacing d_s on one
     contact spring (a heavy soil mass hardly moves within a step, so the slab sees k_c; the
-    soil DOFs themselves are implicit and need no bound).
+    soil DOFs themselves are implicit and need no bound). ``factor_max``: the largest support
+    stiffness factor of a profile (the stiffest contact spring sets the bound).
     """
-    omega = math.sqrt(constants.contact_k / (slab_mass_per_length * spring_spacing))
+    contact_k = constants.contact_k * factor_max
+    omega = math.sqrt(contact_k / (slab_mass_per_length * spring_spacing))
     if omega * dt > STABILITY_LIMIT:
         raise ConfigError(
             "subgrade.layer_contact_stiffness_ratio",
-            constants.contact_k,
+            contact_k,
             f"a contact stiffness with ω·Δt ≤ {STABILITY_LIMIT} (now ω ≈ {omega:.0f} rad/s at "
             f"Δt = {dt:g} s): lower the ratio or the time step",
         )
@@ -114,10 +124,27 @@ def soil_contact(layer, dt, advance, settlement, bz, bv, u, v, a, fs, gs, pen, b
     ``gs`` (−F_c, the slab load), ``pen`` (slab minus soil surface, < 0: lifted off) and
     ``base`` (k_g u + c_g u̇, the force on the ground).
     """
-    m, k_g, c_g, k_c, c_c = layer
+    soil_contact_profile(layer, np.ones(0), dt, advance, settlement, bz, bv, u, v, a, fs, gs,
+                         pen, base)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def soil_contact_profile(layer, factor, dt, advance, settlement, bz, bv, u, v, a, fs, gs, pen,
+                         base):  # fmt: skip
+    """:func:`soil_contact` with a support stiffness factor per spring (stiffness.py).
+
+    ``factor`` empty: the uniform layer. Else spring j's ground and contact stiffnesses are
+    f_j·k_g and f_j·k_c (the layer in series is f_j·k_s); masses and dampers are unchanged.
+    """
+    m, k_g0, c_g, k_c0, c_c = layer
+    uniform = factor.shape[0] == 0
+    k_g, k_c = k_g0, k_c0
     a1 = 4.0 / (dt * dt)
     v1 = 2.0 / dt
     for j in range(bz.shape[0]):
+        if not uniform:
+            k_g = k_g0 * factor[j]
+            k_c = k_c0 * factor[j]
         z = bz[j] - settlement[j]
         if advance:
             # Newmark average acceleration in the increment d = u_{n+1} − u_n:

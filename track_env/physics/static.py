@@ -173,16 +173,23 @@ class StaticSolver:
         if self.linear_gap:
             q_b, it = self._solve_linear_gap(slab_rhs, settlement)
             return rail_part - self._rail_from_slab @ q_b, q_b, it
+        k_j = None if m.spring_factor is None else m.spring_stiffness  # a stiffness profile
 
         def solve_active(active: np.ndarray) -> np.ndarray:
             ya = y[active]
-            k = self._schur + k_s * (ya.T @ ya)
-            rhs_a = slab_rhs + k_s * (ya.T @ settlement[active])
+            if k_j is None:  # uniform: the scalar path, bit for bit
+                k = self._schur + k_s * (ya.T @ ya)
+                rhs_a = slab_rhs + k_s * (ya.T @ settlement[active])
+            else:
+                ka = k_j[active]
+                k = self._schur + ya.T @ (ka[:, None] * ya)
+                rhs_a = slab_rhs + ya.T @ (ka * settlement[active])
             return _solve_pos(k, rhs_a)
 
         def energy(q: np.ndarray) -> float:
             r = np.maximum(y @ q - settlement, 0.0)
-            return 0.5 * q @ (self._schur @ q) - slab_rhs @ q + 0.5 * k_s * (r @ r)
+            contact = k_s * (r @ r) if k_j is None else r @ (k_j * r)
+            return 0.5 * q @ (self._schur @ q) - slab_rhs @ q + 0.5 * contact
 
         active = self._last_active
         if active is None or active.shape != settlement.shape:
@@ -223,7 +230,9 @@ class StaticSolver:
         energy. Always starts from full contact, so the result does not depend on earlier
         solves (a warm start would change the last bits).
         """
-        k_s = self.model.spring_k
+        uniform = self.model.spring_factor is None
+        # a stiffness profile passes k per spring (bays take their springs' mean)
+        k_s = self.model.spring_k if uniform else self.model.spring_stiffness
         y = self.yb_s
         schur = self._schur
 
@@ -234,9 +243,12 @@ class StaticSolver:
 
         n = len(settlement)
         # full contact: the consistent foundation, a linear solve
-        full_diag = np.full(n, 2.0 * k_s / 3.0)
-        full_diag[[0, -1]] = k_s / 3.0 + 0.5 * k_s
-        full_off = np.full(max(n - 1, 0), k_s / 6.0)
+        if uniform:
+            full_diag = np.full(n, 2.0 * k_s / 3.0)
+            full_diag[[0, -1]] = k_s / 3.0 + 0.5 * k_s
+            full_off = np.full(max(n - 1, 0), k_s / 6.0)
+        else:  # the tangent in full contact, from the contact law itself
+            _, full_diag, full_off, _ = static_forces_and_tangent(k_s, np.ones(n))
         if self._full_contact_hessian is None:
             ty = full_diag[:, None] * y
             ty[:-1] += full_off[:, None] * y[1:]
@@ -323,9 +335,9 @@ class StaticSolver:
         z_b = self.yb_s @ q_b
         comp = z_b - settlement
         if self.linear_gap:
-            f_s = static_forces_and_tangent(m.spring_k, comp)[0]
+            f_s = static_forces_and_tangent(m.spring_stiffness, comp)[0]
         else:
-            f_s = m.spring_k * np.maximum(comp, 0.0)
+            f_s = m.spring_stiffness * np.maximum(comp, 0.0)
         f_p = m.fastener_k * (z_r - z_bf + shims)
         vehicle = np.zeros(10)
         wheel_loads = np.zeros(4)

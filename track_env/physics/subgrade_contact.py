@@ -69,23 +69,42 @@ def linear_gap_forces(k_s, c_s, settlement, bz, bv, fs):  # fmt: skip
         bv: slab velocity at the springs [m/s].
         fs: output, one force per spring (compression positive).
     """
+    linear_gap_forces_profile(k_s, np.ones(0), c_s, settlement, bz, bv, fs)
+
+
+@numba.njit(cache=True)
+def linear_gap_forces_profile(k_s, factor, c_s, settlement, bz, bv, fs):  # fmt: skip
+    """:func:`linear_gap_forces` with a support stiffness factor per spring (stiffness.py).
+
+    ``factor`` empty: uniform k_s (the scalar path). Else spring j has f_j·k_s; the bay
+    between springs a and b carries Q = k_ab c + c_s ċ with its mean k_ab = (k_a + k_b)/2
+    (so the static energy stays convex, its forces the exact gradient), the half bays beyond
+    the end springs their own k.
+    """
     n = bz.shape[0]
     for j in range(n):
         fs[j] = 0.0
     if n == 0:
         return
+    uniform = factor.shape[0] == 0
     # end halves: a point spring of half stiffness beyond each end spring
     for j in (0, n - 1):
         c = bz[j] - settlement[j]
         if c > 0.0:
-            q = k_s * c + c_s * bv[j]
+            k_j = k_s if uniform else k_s * factor[j]
+            q = k_j * c + c_s * bv[j]
             if q > 0.0:
                 fs[j] += 0.5 * q
     ca = bz[0] - settlement[0]
-    qa = k_s * ca + c_s * bv[0]
+    qa = k_s * ca + c_s * bv[0]  # with a profile each bay recomputes it with its own k
     for j in range(n - 1):
         cb = bz[j + 1] - settlement[j + 1]
-        qb = k_s * cb + c_s * bv[j + 1]
+        if uniform:
+            qb = k_s * cb + c_s * bv[j + 1]
+        else:
+            k_ab = 0.5 * (k_s * factor[j] + k_s * factor[j + 1])
+            qa = k_ab * ca + c_s * bv[j]
+            qb = k_ab * cb + c_s * bv[j + 1]
         if ca > 0.0 or cb > 0.0:
             lo, hi = _positive_part(0.0, 1.0, ca, cb)
             lo, hi = _positive_part(lo, hi, qa, qb)
@@ -111,12 +130,14 @@ def _contact_interval(ca: np.ndarray, cb: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def static_forces_and_tangent(
-    k_s: float, compression: np.ndarray
+    k_s: float | np.ndarray, compression: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Static ``linear_gap`` spring forces, their tangent stiffness and the contact energy.
 
     Args:
-        k_s: point-spring stiffness of one spring [N/m].
+        k_s: point-spring stiffness of one spring [N/m], or one per spring (a support
+            stiffness profile: each bay then has the mean of its two springs, the half bays
+            beyond the ends their end spring's, as :func:`linear_gap_forces_profile`).
         compression: c_j = z_b(x_j) − s_j at the springs [m] (> 0 in contact).
 
     Returns:
@@ -132,11 +153,17 @@ def static_forces_and_tangent(
     if n == 0:
         return f, diag, off, 0.0
     energy = 0.0
-    for j in (0, n - 1):  # n = 1: both halves on the one spring
+    if np.ndim(k_s) == 0:
+        k_end = (k_s, k_s)
+    else:  # per spring: the bays take the mean of their two springs
+        k_nodes = np.asarray(k_s, dtype=float)
+        k_end = (float(k_nodes[0]), float(k_nodes[-1]))
+        k_s = 0.5 * (k_nodes[:-1] + k_nodes[1:])
+    for j, k_j in zip((0, n - 1), k_end, strict=True):  # n = 1: both halves on the one spring
         if c[j] > 0.0:
-            f[j] += 0.5 * k_s * c[j]
-            diag[j] += 0.5 * k_s
-            energy += 0.25 * k_s * c[j] ** 2
+            f[j] += 0.5 * k_j * c[j]
+            diag[j] += 0.5 * k_j
+            energy += 0.25 * k_j * c[j] ** 2
     ca, cb = c[:-1], c[1:]
     t0, t1 = _contact_interval(ca, cb)
     dc = cb - ca

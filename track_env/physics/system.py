@@ -25,7 +25,12 @@ from track_env.physics.condition import (
     TrackCondition,
     check_profile,
 )
-from track_env.physics.layout import Layout, settlement_profile
+from track_env.physics.layout import (
+    STABILITY_LIMIT,
+    Layout,
+    max_angular_frequency,
+    settlement_profile,
+)
 from track_env.physics.model import Model, build_model
 from track_env.physics.params import ConfigError, ScenarioConfig
 from track_env.physics.pass_result import (
@@ -35,6 +40,7 @@ from track_env.physics.pass_result import (
     from_records,
 )
 from track_env.physics.static import StaticSolver, StaticState
+from track_env.physics.stiffness import check_stiffness_factor
 
 __all__ = [
     "IRREGULARITY_DX",
@@ -55,13 +61,24 @@ class TrackSystem:
         config: a validated scenario (see :func:`track_env.io.config_loader.load_config`).
         irregularity: rail-top irregularity η sampled every ``IRREGULARITY_DX`` m from x = 0
             [m]; by default generated from ``config.irregularity`` with its seed (or zero).
+        support_stiffness: support stiffness factor at each subgrade spring (dimensionless,
+            spring j has factor[j] times the configured k_s; :mod:`track_env.physics.stiffness`,
+            whose ``stiffness_profile`` builds one from positions), None: uniform.
     """
 
-    def __init__(self, config: ScenarioConfig, irregularity: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        config: ScenarioConfig,
+        irregularity: np.ndarray | None = None,
+        *,
+        support_stiffness: np.ndarray | None = None,
+    ) -> None:
         self.config = config
         self.model: Model = build_model(config)
         self.layout: Layout = self.model.layout
         self._solver = StaticSolver(self.model)
+        if support_stiffness is not None:
+            self.set_support_stiffness(support_stiffness)
         if irregularity is None:
             irregularity = self._default_irregularity()
         self.irregularity = np.ascontiguousarray(irregularity, dtype=float)
@@ -79,6 +96,42 @@ class TrackSystem:
 
         eta = irregularity_profile(spec, self.layout.length + IRREGULARITY_DX, IRREGULARITY_DX)
         return eta[:n] if len(eta) >= n else np.pad(eta, (0, n - len(eta)), mode="edge")
+
+    @property
+    def support_stiffness(self) -> np.ndarray | None:
+        """Support stiffness factor at each subgrade spring (read-only), None: uniform."""
+        return self.model.spring_factor
+
+    def set_support_stiffness(self, factor: np.ndarray | None) -> None:
+        """Give the subgrade a stiffness that varies along the track (None: uniform again).
+
+        Args:
+            factor: one dimensionless factor per subgrade spring (``layout.spring_x``) within
+                ``stiffness.STIFFNESS_FACTOR_BOUNDS``; spring j gets factor[j]·k_s (damping
+                unchanged, see :mod:`track_env.physics.stiffness`). All ones is stored as
+                None (the uniform model, bit for bit).
+
+        Raises:
+            ValueError: wrong length, not finite or out of bounds.
+            ConfigError: the stiffest spring makes the configured time step unstable.
+        """
+        if factor is not None:
+            factor = check_stiffness_factor(factor, self.layout.n_springs)
+        if factor is not None and np.all(factor == 1.0):
+            factor = None  # all ones is the uniform model: keep its scalar path, bit for bit
+        if factor is not None:
+            peak = float(np.max(factor))
+            if peak > 1.0:
+                omega = max_angular_frequency(self.config, self.layout, stiffness_factor_max=peak)
+                if self.config.numerics.time_step * omega > STABILITY_LIMIT:
+                    raise ConfigError(
+                        "support_stiffness",
+                        f"max factor {peak:g}",
+                        f"a factor with ω·Δt ≤ {STABILITY_LIMIT} (now ω ≈ {omega:.0f} rad/s at "
+                        f"Δt = {self.config.numerics.time_step:g} s): lower it or the time step",
+                    )
+        self.model = build_model(self.config, spring_factor=factor)
+        self._solver = StaticSolver(self.model)
 
     def irregularity_at(self, x: np.ndarray) -> np.ndarray:
         """Rail-top irregularity η at positions ``x`` [m] (linear interpolation)."""
@@ -244,9 +297,14 @@ class TrackSystem:
         w0, w1 = lay.window
         dt = float(self.config.numerics.time_step if time_step is None else time_step)
         layer = self.layer_constants()
+        factor = m.spring_factor
         if layer is not None:
             soil_layer.check_time_step(
-                layer, self.config.track.concrete.mass_per_length / 2, lay.spring_spacing, dt
+                layer,
+                self.config.track.concrete.mass_per_length / 2,
+                lay.spring_spacing,
+                dt,
+                1.0 if factor is None else float(np.max(factor)),
             )
         return kernel.Inputs(
             vehicle=kernel.Vehicle(
@@ -272,6 +330,7 @@ class TrackSystem:
                 layer=layer is not None,
                 layer_constants=kernel.NO_LAYER if layer is None else tuple(layer),
                 linear_gap=self.config.numerics.subgrade_contact == "linear_gap",
+                spring_factor=np.zeros(0) if factor is None else np.ascontiguousarray(factor),
             ),
             contact=kernel.Contact(
                 hertz_g15=float(m.hertz_g) ** 1.5,
@@ -310,7 +369,7 @@ class TrackSystem:
         layer = self.layer_constants()
         if layer is None:
             return np.zeros(0), np.zeros(0), np.zeros(0)
-        return soil_layer.initial_soil_state(start.subgrade_force, layer)
+        return soil_layer.initial_soil_state(start.subgrade_force, layer, self.model.spring_factor)
 
     def kernel_state(self, start: StaticState) -> kernel.State:
         """The kernel's state at rest in ``start``: static displacements, zero velocities."""
