@@ -23,7 +23,11 @@ def test_the_zoo_is_not_empty_and_small() -> None:
 def test_zoo_policy_plays_a_physics_episode_with_valid_actions(name: str) -> None:
     policies = policies_from_names([f"zoo:{name}"])
     ((label, spec),) = policies.items()
-    factory = EnvFactory("TrackMaintenanceFast-v1", horizon_years=1.0)
+    # a coarse settlement threshold: fewer iterations (passes) per decision; the observation
+    # and action spaces, which the entry must fit, are those of the published env
+    factory = EnvFactory(
+        "TrackMaintenanceFast-v1", horizon_years=1.0, overrides=(("settlement_threshold_mm", 3.0),)
+    )
     record = run_episode(label, spec, 100_000, factory)
     assert record["steps"] == 2 and record["invalid_actions"] == 0
     card = (ZOO_DIR / name / "model_card.md").read_text()
