@@ -54,13 +54,25 @@ def _argv(out: Path, *extra: str, years: str = YEARS) -> list[str]:
     ]
 
 
+STALE = "profiles/iter_99999.npz"
+"""A file of an older run in the folder that :func:`run` overwrites."""
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str]:
-    """One finished short baseline run with --json: (folder, printed JSON, stderr)."""
+    """One finished short baseline run with --json: (folder, printed JSON, stderr).
+
+    It is written with --overwrite over the remains of another run (a stale fingerprint, a
+    99-year row and a profile), so that one whole run serves the overwrite checks too.
+    """
     out = tmp_path_factory.mktemp("baseline") / "run"
+    (out / "profiles").mkdir(parents=True)
+    (out / "run.json").write_text('{"fingerprint": "stale"}', encoding="utf-8")
+    (out / "iterations.csv").write_text("iteration,years\n1,99.0\n", encoding="utf-8")
+    (out / STALE).write_bytes(b"stale")
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        assert main(_argv(out, "--json")) == 0
+        assert main(_argv(out, "--overwrite", "--json")) == 0
     return out, json.loads(stdout.getvalue()), stderr.getvalue()
 
 
@@ -127,33 +139,28 @@ def test_baseline_json(run: tuple[Path, dict, str]) -> None:
     assert "%" in err and "it=" in err  # the progress bar went to stderr
 
 
-def test_baseline_table_overwrites_when_asked(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_overwrite_replaced_the_older_run(run_dir: Path) -> None:
+    assert not (run_dir / STALE).exists()
+    folder = RunFolder(run_dir)
+    rows = folder.rows()
+    assert rows[0]["iteration"] == 1 and rows[0]["years"] < 99.0
+    assert rows[-1]["years"] == pytest.approx(0.05)
+    assert folder.fingerprint() not in (None, "stale")
+
+
+def test_resume_finished_run_adds_nothing_and_prints_the_table(
+    run_dir: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    out = tmp_path / "run"
-    (out / "profiles").mkdir(parents=True)
-    (out / "run.json").write_text('{"fingerprint": "stale"}', encoding="utf-8")
-    (out / "iterations.csv").write_text("iteration,years\n1,99.0\n", encoding="utf-8")
-    (out / "profiles" / "iter_99999.npz").write_bytes(b"stale")
-    assert main(_argv(out, "--overwrite")) == 0
-    assert not (out / "profiles" / "iter_99999.npz").exists()
-    assert RunFolder(out).rows()[-1]["years"] == pytest.approx(0.05)
-    out = capsys.readouterr().out
-    header, columns, *rest = out.splitlines()
-    assert SCENARIO in header and "finished" in header and "iterations" in header
+    before = (run_dir / "iterations.csv").read_text(encoding="utf-8")
+    n = len(RunFolder(run_dir).rows())
+    assert main(_argv(run_dir, "--resume")) == 0
+    header, columns, *rest = capsys.readouterr().out.splitlines()
+    assert SCENARIO in header and "finished" in header and "NOT finished" not in header
+    assert f"{n} iterations (resumed at iteration {n})" in header  # resumed with none to add
     assert columns.split() == ["initial", "final", "change"]
     for _, label in BASELINE_TABLE:
         assert any(line.strip().startswith(label) for line in rest), label
     assert sum(line.startswith("wrote ") and line.endswith(".png") for line in rest) == 3
-
-
-def test_resume_finished_run_adds_nothing(
-    run_dir: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    before = (run_dir / "iterations.csv").read_text(encoding="utf-8")
-    assert main(_argv(run_dir, "--resume", "--json")) == 0
-    data = json.loads(capsys.readouterr().out)
-    assert data["resumed_from"] == data["iterations"] and data["finished"] is True
     assert (run_dir / "iterations.csv").read_text(encoding="utf-8") == before
 
 
