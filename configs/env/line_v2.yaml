@@ -52,6 +52,7 @@ site_types:                    # initial condition of each type, drawn at reset 
     event_rate_per_year: 0.1
     step_mm: {low: 3.0, high: 10.0}             # settlement of the embankment side at opening
     ramp_m: {low: 2.0, high: 6.0}               # length of the (cosine) ramp between the two levels
+    stiffness_ratio: {low: 2.0, high: 5.0}      # [A] support stiffness, structure side / embankment side (same ramp)
 traffic:                       # hidden, one for the line, drawn per episode: passes/year n0·s·(1+g)^t [A]
   enabled: true
   volume_scale: {low: 0.7, high: 1.3}

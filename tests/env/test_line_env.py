@@ -21,7 +21,13 @@ from track_env.env.line_observation import (
     STATUS_RESTRICTED,
     per_site,
 )
-from track_env.env.site import Recipe, apply_step, step_profile
+from track_env.env.site import (
+    Recipe,
+    apply_step,
+    apply_stiffness_step,
+    step_profile,
+    stiffness_step_profile,
+)
 from track_env.physics.longterm import LongTermSimulation
 from track_env.physics.validation import ConfigError
 
@@ -191,6 +197,9 @@ def test_a_transition_site_is_its_settlement_step_on_the_standalone_physics():
     _, info = env.reset(seed=2, options={"site_types": ["transition", "stable"]})
     site, d = env.sites[0], info["draws"]["sites"][0]
     assert 3.0 <= d["step_mm"] <= 10.0 and d["amplitude_mm"] == 0.0
+    assert 2.0 <= d["stiffness_ratio"] <= 5.0
+    assert info["draws"]["sites"][1]["stiffness_ratio"] == 1.0  # only the transition's
+    first_pass = site.last_pass
     sim = LongTermSimulation(site.config)
     lay = sim.system.layout
     profile = step_profile(
@@ -200,17 +209,38 @@ def test_a_transition_site_is_its_settlement_step_on_the_standalone_physics():
     outside = (lay.spring_x < lay.window[0]) | (lay.spring_x > lay.window[1])
     assert np.all(profile[outside] == 0.0)  # the step stays within the monitored zone
     apply_step(sim, profile, d["weak_zone_ratio"])
+    uniform = sim.run_pass(sim.initial_state())
+    # the structure side (unsettled) stands on the stiffer support, the same ramp
+    stiffness = stiffness_step_profile(
+        lay.spring_x, d["centre"], d["ramp_m"], d["step_side"], d["stiffness_ratio"]
+    )
+    structure_side = d["step_side"] * (lay.spring_x - d["centre"]) < -0.5 * d["ramp_m"]
+    assert np.all(stiffness[structure_side] == d["stiffness_ratio"])
+    assert np.all(stiffness[profile == profile.max()] == 1.0)
+    apply_stiffness_step(sim, stiffness)
     state = sim.initial_state()
+    standalone = sim.run_pass(state)
+    assert standalone.indices == first_pass.indices  # the same pass, bit for bit
+    assert np.array_equal(standalone.final_state, first_pass.final_state)
+    assert standalone.indices != uniform.indices  # the stiffness step is in it
     _, _, _, _, info = env.step(NOTHING)
     end = sim.horizon_passes(0.5)
     while state.passes < end * (1 - 1e-12):
         _, state = sim.step(state, max_passes=end - state.passes)
     np.testing.assert_array_equal(sim.settlement(state), site.sim.settlement(site.state))
-    # weak soil on the settled side: it settles more than the structure's side
+    # weak soil on the settled side: it settles more than the structure's stiffer, stronger side
     change = sim.settlement(state) - sim.initial_settlement
     settled = profile > 0.5 * profile.max()
     structure = (profile == 0.0) & sim.zone
     assert change[settled].mean() > change[structure].mean()
+    # the ratio's range: within [1, 10], and only where a settlement step gives it a side
+    for kind, ratio, allowed in (
+        ("transition", {"low": 0.5, "high": 2.0}, r"a range within \[1, 10\]"),
+        ("stable", {"low": 2.0, "high": 2.0}, "unless step_mm"),
+    ):
+        key = rf"site_types\.{kind}\.stiffness_ratio = Range\(low={ratio['low']}"
+        with pytest.raises(ConfigError, match=rf"{key}.*{allowed}"):
+            TrackMaintenanceLineEnv(config={"site_types": {kind: {"stiffness_ratio": ratio}}})
 
 
 def test_possession_fills_worst_first_within_capacity_and_budget():

@@ -92,14 +92,15 @@ class TrackMaintenanceLineEnv(gym.Env):
     | embankment | v1's cosine trough 5–20 mm, λ 10–30 m | weak zone 0.5–0.85 under it | 0.15 |
     | soft_spot | cosine trough 1–5 mm | weak zone 0.5–0.85, scale 0.8–1.25 | 0.6 |
     | stable | cosine trough 0–3 mm | strong: scale 1.0–1.5, ratio 0.85–1 | 0.03 |
-    | transition | settlement step 3–10 mm over a 2–6 m ramp | weak on the settled side | 0.1 |
+    | transition | step 3–10 mm, 2–6 m ramp; structure 2–5× stiffer | weak, settled side | 0.1 |
 
     The transition is the settlement step at a subgrade–structure junction (the structure side
     does not settle, the embankment side starts lower and, on weaker soil, keeps settling);
     its step fades back over the rest of the zone, because the model's settlement is relative
-    to the undisturbed line (:func:`~track_env.env.site.step_profile`). The support-stiffness
-    step of a real transition is not modelled: the physics has one uniform subgrade
-    stiffness along the track.
+    to the undisturbed line (:func:`~track_env.env.site.step_profile`). Its structure side also
+    stands on a support ``stiffness_ratio`` times as stiff as the embankment's, over the same
+    ramp (:func:`~track_env.env.site.stiffness_step_profile`, the physics' support stiffness
+    profile), so the vehicle meets the stiffness step as well as the settlement step.
 
     Decision epochs: ``decision_interval_years`` (0.5: 60 evenly spaced decisions in 30
     years), so a per-step discount is a fixed discount per year.

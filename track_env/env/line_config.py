@@ -78,7 +78,9 @@ class SiteType(Validated):
     A cosine trough (``draws``; amplitude 0 for none) over a soil whose strength is scaled by
     ``strength_scale`` and weakened to ``weak_zone_ratio`` under the trough; a type with a
     ``step_mm`` range above 0 (the transition) instead starts with a settlement step of that
-    depth, ramped over ``ramp_m``, the weak soil on its settled (embankment) side.
+    depth, ramped over ``ramp_m``, the weak soil on its settled (embankment) side; with a
+    ``stiffness_ratio`` range above 1 its structure side (the side that does not settle) also
+    stands on a support that much stiffer, over the same ramp.
     """
 
     draws: ScenarioDraws = param("", "initial condition drawn at reset")
@@ -89,17 +91,36 @@ class SiteType(Validated):
         "mm", "[A] settlement step at opening (0: none); 0–50 mm", default=Range(0.0, 0.0)
     )
     ramp_m: Range = param("m", "[A] ramp length of the step; 0.5–20 m", default=Range(2.0, 6.0))
+    stiffness_ratio: Range = param(
+        "",
+        "[A] support stiffness of the structure side / the embankment side (1: none); 1–10",
+        default=Range(1.0, 1.0),
+    )
 
     def _check(self) -> None:
         if not (0.0 <= self.step_mm.low and self.step_mm.high <= 50.0):
             raise ConfigError("step_mm", self.step_mm, "a range within [0, 50] mm")
         if not (0.5 <= self.ramp_m.low and self.ramp_m.high <= 20.0):
             raise ConfigError("ramp_m", self.ramp_m, "a range within [0.5, 20] m")
+        if not (1.0 <= self.stiffness_ratio.low and self.stiffness_ratio.high <= 10.0):
+            raise ConfigError("stiffness_ratio", self.stiffness_ratio, "a range within [1, 10]")
+        if self.stiffness_ratio.high > 1.0 and not self.has_step:
+            # the ratio is applied on the side the settlement step leaves unsettled
+            raise ConfigError(
+                "stiffness_ratio",
+                self.stiffness_ratio,
+                "1 (no stiffness step) unless step_mm has a range above 0 (a transition)",
+            )
 
     @property
     def has_step(self) -> bool:
         """Whether sites of this type start with a settlement step."""
         return self.step_mm.high > 0.0
+
+    @property
+    def has_stiffness_step(self) -> bool:
+        """Whether sites of this type stand on a stiffer support on the structure side."""
+        return self.stiffness_ratio.high > 1.0
 
 
 @dataclass(frozen=True)

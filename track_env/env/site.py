@@ -11,10 +11,10 @@ as :data:`~track_env.env.pass_requests.PassRequest` s by its generator methods
 (``*_gen``, the protocol of :func:`~track_env.env.pass_requests.drive`), so a batched driver
 can run them; the plain methods run them at once, at the site's speed.
 
-Line-only parts: the site catalogue (:func:`draw_site`, the transition's settlement step
-:func:`step_profile`), the recipes a line's action gives per site (:class:`Recipe`) and the
-pass speed: a site under a temporary speed restriction runs its passes at the restricted
-speed (the physics sees it).
+Line-only parts: the site catalogue (:func:`draw_site`; the transition's settlement step
+:func:`step_profile` and support-stiffness step :func:`stiffness_step_profile`), the recipes
+a line's action gives per site (:class:`Recipe`) and the pass speed: a site under a
+temporary speed restriction runs its passes at the restricted speed (the physics sees it).
 
 Sign convention: displacements, settlement and gaps are downward positive.
 """
@@ -56,11 +56,13 @@ __all__ = [
     "Recipe",
     "Site",
     "apply_step",
+    "apply_stiffness_step",
     "draw_site",
     "recipe_choices",
     "site_config",
     "site_events",
     "step_profile",
+    "stiffness_step_profile",
 ]
 
 
@@ -88,8 +90,10 @@ def draw_site(
 
     Always drawn in this order, whatever the type (so one type's ranges shift no other
     draw): cosine amplitude, wavelength, centre offset, soil-strength scale, weak-zone ratio,
-    (an irregularity seed if the type's draws ask for one), step depth, ramp length, and the
-    side of the step that settled (+1: the side of larger x).
+    (an irregularity seed if the type's draws ask for one), step depth, ramp length, the
+    side of the step that settled (+1: the side of larger x), and (only if the type has a
+    support-stiffness step, a ``stiffness_ratio`` range above 1) the structure side's support
+    stiffness over the embankment side's (else 1.0, no draw).
 
     Args:
         cfg: the line's configuration (the catalogue).
@@ -114,6 +118,10 @@ def draw_site(
         "ramp_m": float(rng.uniform(st.ramp_m.low, st.ramp_m.high)),
         "step_side": 1 if rng.uniform() < 0.5 else -1,
     }
+    ratio = st.stiffness_ratio
+    out["stiffness_ratio"] = (
+        float(rng.uniform(ratio.low, ratio.high)) if st.has_stiffness_step else 1.0
+    )
     out["centre"] = window_centre + out["centre_offset"]
     return out
 
@@ -158,10 +166,36 @@ def step_profile(
     u = side * (x - centre)  # distance into the embankment side
     end = (window[1] - centre) if side > 0 else (centre - window[0])
     half = 0.5 * ramp_m
-    rise = 0.5 * (1.0 - np.cos(np.pi * np.clip((u + half) / ramp_m, 0.0, 1.0)))
+    rise = _ramp(u, ramp_m)
     span = max(end - half, 1e-9)
     fade = 0.5 * (1.0 + np.cos(np.pi * np.clip((u - half) / span, 0.0, 1.0)))
     return depth_m * rise * fade
+
+
+def _ramp(u: np.ndarray, ramp_m: float) -> np.ndarray:
+    """0 on the structure side, a half cosine over ``ramp_m`` around u = 0, 1 beyond it."""
+    return 0.5 * (1.0 - np.cos(np.pi * np.clip((u + 0.5 * ramp_m) / ramp_m, 0.0, 1.0)))
+
+
+def stiffness_step_profile(
+    x: np.ndarray, centre: float, ramp_m: float, side: int, ratio: float
+) -> np.ndarray:
+    """Support stiffness factor of a transition at the subgrade springs ``x`` (dimensionless).
+
+    The structure side (``x < centre`` for ``side = +1``, the side that does not settle) is
+    ``ratio`` times as stiff as the embankment side (factor 1, the configured subgrade);
+    between them the same half-cosine ramp over ``ramp_m`` as the settlement step of
+    :func:`step_profile`. It stays stiff to the beam's end: the structure goes on.
+
+    Args:
+        x: positions along the model beam [m].
+        centre: middle of the ramp [m].
+        ramp_m: length of the ramp [m].
+        side: +1 if the embankment side is toward larger x, −1 toward smaller x.
+        ratio: structure-side stiffness / embankment-side stiffness (≥ 1).
+    """
+    u = side * (np.asarray(x, dtype=float) - centre)  # distance into the embankment side
+    return ratio - (ratio - 1.0) * _ramp(u, ramp_m)
 
 
 def apply_step(sim: LongTermSimulation, profile: np.ndarray, weak_zone_ratio: float) -> None:
@@ -176,6 +210,20 @@ def apply_step(sim: LongTermSimulation, profile: np.ndarray, weak_zone_ratio: fl
     shape = profile / peak if peak > 0 else np.zeros_like(profile)
     sim.initial_settlement = np.asarray(profile, dtype=float)
     sim.strength_factor = 1.0 - (1.0 - weak_zone_ratio) * np.clip(shape, 0.0, 1.0)
+
+
+def apply_stiffness_step(sim: LongTermSimulation, factor: np.ndarray) -> None:
+    """Give ``sim`` a transition's support stiffness step (per-spring factor), in place.
+
+    The physics gets the factor as its support stiffness profile
+    (:meth:`~track_env.physics.system.TrackSystem.set_support_stiffness`), and the soil's
+    strength is scaled by the same factor (``strength_factor``): the structure's support is
+    stiffer because it is stronger (modulus and strength of a support rise together), and
+    stiffer springs draw more of the load onto themselves, which on unchanged soil would make
+    the structure side settle faster than the embankment it is meant to outlast.
+    """
+    sim.system.set_support_stiffness(factor)
+    sim.strength_factor = sim.strength_factor * np.asarray(factor, dtype=float)
 
 
 def recipe_choices(recipe: int, reshim: np.ndarray) -> np.ndarray:
@@ -238,6 +286,16 @@ class Site:
                 int(draws["step_side"]),
             )
             apply_step(sim, profile, float(draws["weak_zone_ratio"]))
+        if draws.get("stiffness_ratio", 1.0) > 1.0:  # the structure side's stiffer support
+            lay = sim.system.layout
+            stiffness = stiffness_step_profile(
+                lay.spring_x,
+                float(draws["centre"]),
+                float(draws["ramp_m"]),
+                int(draws["step_side"]),
+                float(draws["stiffness_ratio"]),
+            )
+            apply_stiffness_step(sim, stiffness)
         self.sim = sim
         self.n_segments = n_segments
         self.segments = Segments.over_window(sim, n_segments)
