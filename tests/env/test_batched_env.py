@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from functools import cache
 
 import numpy as np
 import pytest
@@ -83,6 +84,16 @@ def rollout(vec, seed: int, actions: list[np.ndarray]) -> list:
         obs, rewards, dones, infos = vec.step(a)
         out.append((obs, rewards, dones, infos, [dict(i) for i in vec.reset_infos]))
     return out
+
+
+SEED, ACTIONS_SEED, STEPS = 11, 7, 3
+"""The rollout both vector-env tests compare with the reference (three envs, flat)."""
+
+
+@cache
+def reference_rollout(mode: str, seed: int, actions_seed: int, steps: int) -> list:
+    """The :class:`DummyVecEnv` rollout of three envs (computed once; tests only read it)."""
+    return rollout(DummyVecEnv(factories(3, mode)), seed, random_actions(actions_seed, 3, steps))
 
 
 # --------------------------------------------------------------------------------------------
@@ -175,15 +186,15 @@ def test_run_passes_rejects_a_batch_with_the_wrong_count():
 @pytest.mark.parametrize(
     ("mode", "steps"),
     [
-        ("flat", 2),
+        ("flat", STEPS),
         pytest.param("flat", 10, marks=pytest.mark.slow),
         pytest.param("dict", 3, marks=pytest.mark.slow),
     ],
 )
 def test_batched_equals_dummy_vec_env_with_auto_resets(mode, steps):
-    actions = random_actions(7, 3, steps)
-    batched = rollout(BatchedVecEnv(factories(3, mode)), 11, actions)
-    dummy = rollout(DummyVecEnv(factories(3, mode)), 11, actions)
+    actions = random_actions(ACTIONS_SEED, 3, steps)
+    batched = rollout(BatchedVecEnv(factories(3, mode)), SEED, actions)
+    dummy = reference_rollout(mode, SEED, ACTIONS_SEED, steps)
     assert_same(batched, dummy)
     dones = np.array([step[2] for step in batched[1:]])
     # two steps per episode: every env ended and auto-reset at least once
@@ -210,11 +221,11 @@ def test_one_batched_call_per_round_covers_every_pass(monkeypatch):
         def batched_pass(self, condition):
             return self.inner.run_pass(condition=condition)
 
-    actions = random_actions(5, 3, 3)
-    reference = rollout(DummyVecEnv(factories(3)), 2, actions)
+    actions = random_actions(ACTIONS_SEED, 3, STEPS)
+    reference = reference_rollout("flat", SEED, ACTIONS_SEED, STEPS)  # before the patch below
     monkeypatch.setattr(longterm, "make_pass_model", Grouped)
     vec = BatchedVecEnv(factories(3))
-    vec.seed(2)
+    vec.seed(SEED)
     out = [(vec.reset(), [dict(i) for i in vec.reset_infos])]
     assert group.calls == vec.batch_sizes == [3]  # the three first passes: one call
     assert direct[0] == 3
