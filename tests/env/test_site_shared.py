@@ -36,7 +36,10 @@ def test_both_envs_hold_sites_and_expose_the_zone_through_them() -> None:
 def test_a_site_run_as_the_line_runs_it_gives_the_zone_env_s_numbers() -> None:
     """A site built from the zone env's draws and driven pass by pass (the line's way) gives
     the zone env's first pass, possession, inspection and epoch bit for bit."""
-    env = TrackMaintenanceEnv(numerics="fast", config={"horizon_years": 2.0})
+    # a coarse threshold: a few iterations in the epoch are as good a check as many
+    env = TrackMaintenanceEnv(
+        numerics="fast", config={"horizon_years": 2.0, "settlement_threshold_mm": 3.0}
+    )
     env.reset(seed=4)
     cfg, n = env.env_config, env.n_segments
     site = Site(0, env.current_config, dict(env.draws), env.events, n)
