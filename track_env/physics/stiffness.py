@@ -9,7 +9,8 @@ it belongs to the :class:`~track_env.physics.system.TrackSystem` (constructor ar
 not to the :class:`~track_env.physics.condition.TrackCondition` that the long-term loop
 replaces every pass; it is given per spring (the grid every solver works on), and
 :func:`stiffness_profile` interpolates a profile given as (position, factor) points onto that
-grid, e.g. a structure three times as stiff for x < 100 m with a 5 m linear ramp::
+grid, e.g. a structure three times as stiff as the subgrade up to x = 97.5 m, ramping linearly
+over 5 m to the plain subgrade at 102.5 m (the step's middle at 100 m)::
 
     factor = stiffness_profile(system.layout.spring_x, [97.5, 102.5], [3.0, 1.0])
     system.set_support_stiffness(factor)
