@@ -11,8 +11,8 @@ standard error of that mean) go to ``OUT/tuned.json`` and, with ``--json``, to s
     python scripts/tune_line_rules.py --seeds 2 --budget 4 --config '{"n_sites": 2, \
         "horizon_years": 2.0}' --out /tmp/line_tuning_smoke   # smoke run: 12 episodes
 
-The smoke run above (12 episodes of 2 sites × 2 years on fast_v2) took 3.2 CPU minutes; a full
-line episode (6 sites, 60 decisions) is many times that: size the budget before a real run.
+A line episode (6 sites, 60 decisions) on the ``fast`` preset is ≈ 30 s of passes; plans on
+the same seed share their passes in each process's memo, so later plans of a seed cost less.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--first-seed", type=int, default=0, help="first training seed")
     ap.add_argument("--budget", type=int, required=True, help="episodes per rule (declared)")
     ap.add_argument("--config", default="{}", help="JSON overrides of the line config")
-    ap.add_argument("--numerics", default="fast_v2", help="physics preset")
+    ap.add_argument("--numerics", default="fast", help="physics preset")
     ap.add_argument("--workers", type=int, default=1, help="processes")
     ap.add_argument("--shuffle-seed", type=int, default=0, help="seed of the grids' shuffle")
     ap.add_argument("--out", required=True, help="output folder (resumed if it exists)")

@@ -34,6 +34,7 @@ from agents.rules.line import make_line_rule
 from agents.seeds import check_training_seeds
 from track_env.env.line import COST_TERMS, TrackMaintenanceLineEnv
 from track_env.env.observation import CAMPAIGN_INSPECT, CAMPAIGN_POSSESSION
+from track_env.physics.pass_cache import PassCache
 
 __all__ = [
     "LINE_GRIDS",
@@ -41,6 +42,7 @@ __all__ = [
     "LineEnvSpec",
     "LinePlan",
     "budget_plans",
+    "process_pass_cache",
     "run_line_episode",
     "summarise",
     "tune_line_rules",
@@ -84,13 +86,16 @@ class LineEnvSpec:
     """
 
     config: Mapping[str, Any] = field(default_factory=dict)
-    numerics: str = "fast_v2"
+    numerics: str = "fast"
     version: str = "line_v2"
 
-    def make(self) -> TrackMaintenanceLineEnv:
-        """A fresh env."""
+    def make(self, pass_cache: PassCache | None = None) -> TrackMaintenanceLineEnv:
+        """A fresh env (with ``pass_cache``: its passes looked up in that memo first)."""
         return TrackMaintenanceLineEnv(
-            config=dict(self.config), numerics=self.numerics, version=self.version
+            config=dict(self.config),
+            numerics=self.numerics,
+            version=self.version,
+            pass_cache=pass_cache,
         )
 
     def key(self) -> str:
@@ -145,8 +150,24 @@ def budget_plans(
     return [LinePlan(kind, c) for c in combos[:n_plans]]
 
 
+_PROCESS_CACHE: PassCache | None = None
+
+
+def process_pass_cache() -> PassCache:
+    """This process's memo of passes, shared by every episode it runs (made on first use).
+
+    Plans run on the same seed share their passes up to their first different decision, and
+    a line's sites whose work did not change share theirs after it; the results are bit for
+    bit those of a fresh env (:mod:`track_env.physics.pass_cache`).
+    """
+    global _PROCESS_CACHE
+    if _PROCESS_CACHE is None:
+        _PROCESS_CACHE = PassCache()
+    return _PROCESS_CACHE
+
+
 def run_line_episode(plan: LinePlan, seed: int, env_spec: LineEnvSpec) -> dict[str, Any]:
-    """One seeded episode of a plan, as a JSON-ready record.
+    """One seeded episode of a plan, as a JSON-ready record (passes from this process's memo).
 
     Returns:
         ``label``, ``kind``, ``params``, ``seed``, ``env`` (:meth:`LineEnvSpec.key`),
@@ -155,7 +176,7 @@ def run_line_episode(plan: LinePlan, seed: int, env_spec: LineEnvSpec) -> dict[s
         ``safety_end``, ``wall_s``.
     """
     t0 = time.perf_counter()
-    env = env_spec.make()
+    env = env_spec.make(process_pass_cache())
     rule = make_line_rule(plan.kind, horizon_years=env.line_config.horizon_years, **plan.params)
     trace = play(rule, env, seed)
     costs = trace.costs
@@ -251,7 +272,8 @@ def tune_line_rules(
     if unknown:
         raise ValueError(f"unknown line rule(s) {unknown}; tunable: {', '.join(LINE_GRIDS)}")
     plans = [p for k in kinds for p in budget_plans(k, n_plans, shuffle_seed=shuffle_seed)]
-    tasks = [(p, s, env_spec) for p in plans for s in seeds]
+    # seed by seed: the plans of one seed share a process's memo of passes
+    tasks = [(p, s, env_spec) for s in seeds for p in plans]
     out = Path(out_dir)
     records = store.run_resumable(
         out / "episodes.jsonl",
