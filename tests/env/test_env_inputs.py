@@ -10,6 +10,10 @@ from test_env import NOTHING, make_env, short_config
 import track_env  # noqa: F401  (registers the ids)
 from track_env.physics.validation import ConfigError
 
+COARSE = {"settlement_threshold_mm": 5.0}
+"""A coarse settlement threshold, few iterations per step: these tests check the inputs and
+the state after a failure, not the settlement."""
+
 BAD_OPTIONS = [
     ({"amplitud_mm": 3.0}, "amplitud_mm", "amplitude_mm"),
     ({"amplitude_mm": "x"}, "options.amplitude_mm", "[0, 100] mm"),
@@ -29,7 +33,7 @@ BAD_OPTIONS = [
 
 @pytest.mark.parametrize(("options", "key", "allowed"), BAD_OPTIONS)
 def test_bad_reset_option_names_key_value_and_range(options, key, allowed):
-    env = make_env()
+    env = make_env(**COARSE)
     with pytest.raises(ConfigError) as err:
         env.reset(seed=0, options=options)
     message = str(err.value)
@@ -39,7 +43,7 @@ def test_bad_reset_option_names_key_value_and_range(options, key, allowed):
 
 
 def test_good_reset_options_pin_the_draws():
-    env = make_env()
+    env = make_env(**COARSE)
     _, info = env.reset(
         seed=0, options={"amplitude_mm": 12, "weak_zone_ratio": 0.7, "irregularity_seed": 3}
     )
@@ -49,7 +53,7 @@ def test_good_reset_options_pin_the_draws():
 
 
 def test_failed_reset_leaves_a_clear_state_and_a_good_reset_works():
-    env = make_env()
+    env = make_env(**COARSE)
     env.reset(seed=0)
     env.step(NOTHING)
     with pytest.raises(ConfigError):
@@ -60,14 +64,14 @@ def test_failed_reset_leaves_a_clear_state_and_a_good_reset_works():
     with pytest.raises(RuntimeError, match=r"call reset\(\)"):
         env.action_masks()
     obs, _ = env.reset(seed=1)
-    fresh = make_env()
+    fresh = make_env(**COARSE)
     ref, _ = fresh.reset(seed=1)
     np.testing.assert_array_equal(obs["measured"], ref["measured"])
     assert env.step(NOTHING)[1] == fresh.step(NOTHING)[1]
 
 
 def test_failed_reset_through_gym_make_after_a_good_first_reset():
-    env = gym.make("TrackMaintenanceFast-v1", config=short_config())
+    env = gym.make("TrackMaintenanceFast-v1", config=short_config(**COARSE))
     env.reset(seed=0)
     env.step(NOTHING)
     env.step(NOTHING)
@@ -82,7 +86,7 @@ def test_failed_reset_through_gym_make_after_a_good_first_reset():
 
 def test_failed_first_reset_through_gym_make():
     # Gymnasium 1.4's passive checker would break the env here; the ids are registered without it
-    env = gym.make("TrackMaintenanceFast-v1", config=short_config())
+    env = gym.make("TrackMaintenanceFast-v1", config=short_config(**COARSE))
     with pytest.raises(ConfigError):
         env.reset(seed=0, options={"amplitude_mm": "x"})
     env.reset(seed=0)
@@ -91,7 +95,7 @@ def test_failed_first_reset_through_gym_make():
 
 @pytest.mark.parametrize("bad", [0.5, 2.7, float("nan")])
 def test_non_integer_actions_are_rejected(bad):
-    env = make_env()
+    env = make_env(**COARSE)
     env.reset(seed=0)
     action = np.zeros(9)
     action[2] = bad
@@ -105,7 +109,7 @@ def test_non_integer_actions_are_rejected(bad):
 
 
 def test_integral_float_actions_act_like_integers():
-    a, b = make_env(), make_env()
+    a, b = make_env(**COARSE), make_env(**COARSE)
     a.reset(seed=5)
     b.reset(seed=5)
     ints = np.array([2, 0, 1, 2, 3, 4, 0, 1, 2])
