@@ -320,10 +320,12 @@ def test_bad_config_and_options_raise_config_error_naming_them():
     assert load_line_config().n_sites == 6
 
 
-def test_the_line_has_no_registered_id_yet_and_builds_with_overrides():
+def test_the_line_has_its_two_ids_no_surrogate_one_and_builds_with_overrides():
     import track_env  # noqa: F401  (registers the ids)
 
-    assert not [env_id for env_id in gym.registry if env_id.startswith("TrackMaintenanceLine")]
+    line_ids = {env_id for env_id in gym.registry if env_id.startswith("TrackMaintenanceLine")}
+    assert line_ids == {"TrackMaintenanceLine-v2", "TrackMaintenanceLineFast-v2"}
+    assert "TrackMaintenanceLineSurrogate-v2" not in gym.registry
     env = TrackMaintenanceLineEnv(config=short(), numerics="fast")
     assert env.n_sites == K and env.numerics == "fast"
 

@@ -25,9 +25,12 @@ Modules, one job each:
   :mod:`~track_env.env.limits`): :class:`~track_env.env.line.TrackMaintenanceLineEnv`, a line
   of K sites sharing possessions, crews and a budget.
 
-The registered ids are frozen configurations of these two classes (``track_env.registration``).
-``TrackMaintenanceEnv`` is exported lazily (PEP 562), so importing the action codes does not
-import gymnasium; the registered entry point ``track_env.env:TrackMaintenanceEnv`` resolves
+The registered ids are frozen configurations of these two classes (``track_env.registration``):
+``TrackMaintenance-v1``, ``TrackMaintenanceFast-v1`` and ``TrackMaintenanceSurrogate-v1`` build
+``TrackMaintenanceEnv``; ``TrackMaintenanceLine-v2`` and ``TrackMaintenanceLineFast-v2`` build
+``TrackMaintenanceLineEnv``. Both classes are exported lazily (PEP 562), so importing the action
+codes does not import gymnasium; the registered entry points
+``track_env.env:TrackMaintenanceEnv`` and ``track_env.env:TrackMaintenanceLineEnv`` resolve
 through it.
 """
 
@@ -39,14 +42,19 @@ from track_env.env.observation import Campaign, SegmentWork
 
 if TYPE_CHECKING:
     from track_env.env.environment import TrackMaintenanceEnv
+    from track_env.env.line import TrackMaintenanceLineEnv
 
-__all__ = ["Campaign", "SegmentWork", "TrackMaintenanceEnv"]
+__all__ = ["Campaign", "SegmentWork", "TrackMaintenanceEnv", "TrackMaintenanceLineEnv"]
 
 
 def __getattr__(name: str) -> Any:
-    """Lazy export of the environment class (imports gymnasium on first use)."""
+    """Lazy export of the environment classes (imports gymnasium on first use)."""
     if name == "TrackMaintenanceEnv":
         from track_env.env.environment import TrackMaintenanceEnv  # noqa: PLC0415
 
         return TrackMaintenanceEnv
+    if name == "TrackMaintenanceLineEnv":
+        from track_env.env.line import TrackMaintenanceLineEnv  # noqa: PLC0415
+
+        return TrackMaintenanceLineEnv
     raise AttributeError(f"module 'track_env.env' has no attribute {name!r}")

@@ -4,9 +4,9 @@ Built on the single-zone environment's version-neutral modules: each site
 (:class:`~track_env.env.site.Site`) is a monitored zone with its own physics and long-term
 loop; :mod:`~track_env.env.resources` fills a possession within its capacity and the budget;
 :mod:`~track_env.env.limits` grades the sites and imposes the speed restriction;
-:mod:`~track_env.env.line_observation` is the observation and action layout. No Gymnasium id
-is registered for it yet (an id promises fixed dynamics, and the line's costs and limits are
-still being calibrated against its hindsight headroom): build the class directly.
+:mod:`~track_env.env.line_observation` is the observation and action layout. Registered as
+``TrackMaintenanceLine-v2`` (full numerics) and ``TrackMaintenanceLineFast-v2`` (fast numerics)
+(:data:`track_env.registration.LINE_ENV_VERSIONS`).
 """
 
 from __future__ import annotations
@@ -201,20 +201,35 @@ class TrackMaintenanceLineEnv(gym.Env):
     ``max_iterations`` cap (numerical, outside the problem).
 
     ## Arguments
-    ``TrackMaintenanceLineEnv(config={"n_sites": 4}, numerics="fast")`` (no id is registered
-    yet):
+    ``gym.make("TrackMaintenanceLineFast-v2", config={"n_sites": 4})``:
 
     | argument | default | meaning |
     |---|---|---|
     | config | None | the version's frozen config; overrides, a file or a ``LineConfig`` |
-    | numerics | "fast" | physics preset (``configs/numerics``) or a ``NumericsParams`` |
+    | numerics | "fast" | physics: ``full``, ``fast`` or a ``NumericsParams`` |
     | observation_mode | "dict" | ``"dict"`` or ``"flat"`` |
     | render_mode | None | no rendering (None only) |
     | version | "line_v2" | the env config name whose config ``config`` overrides |
     | pass_cache | None | a shared memo of passes (same results, for many plans per seed) |
 
+    ``config`` is ``None`` (the version's frozen config), a mapping of overrides deep-merged
+    into it and validated like a YAML file (a ``ConfigError`` names the key path, the value
+    and the allowed range), a ``configs/env`` name or path of a complete file, or a
+    :class:`~track_env.env.line_config.LineConfig`.
+
+    Each id names its numerics (:data:`track_env.registration.LINE_ENV_VERSIONS`):
+    ``TrackMaintenanceLine-v2`` is ``full``, ``TrackMaintenanceLineFast-v2`` is ``fast``, as
+    for the zone ids. The class default stays ``fast``, the preset the line's tuning and
+    studies build the class on: a line step runs K sites' passes, so full numerics cost about
+    K zone steps, and an id never reads the class default (the registration passes
+    ``numerics``), so the default can favour direct use without changing any id.
+    ``TrackMaintenanceLineEnv()`` therefore builds ``TrackMaintenanceLineFast-v2``.
+
     ## Version History
-    * v2: the first line version (``configs/env/line_v2.yaml``, law ``default``).
+    * v2: the first line version (``configs/env/line_v2.yaml``, law ``default``); ids
+      ``TrackMaintenanceLine-v2`` (``full``) and ``TrackMaintenanceLineFast-v2`` (``fast``).
+      No surrogate id (``TrackMaintenanceLineSurrogate-v2``) yet: no pass surrogate is gated
+      on the line's passes.
     """
 
     metadata = {"render_modes": []}
