@@ -45,12 +45,11 @@ def _docstring_markdown(doc: str) -> str:
     return _ROLE.sub(lambda m: "{" + m.group(1) + "}`", doc)
 
 
-PREVIEW_CLASSES = (("track_env.env.line", "TrackMaintenanceLineEnv"),)
-"""Environment classes with a page but no registered id yet (module, class name)."""
-
-
 def env_pages() -> dict[str, str]:
     """Page name → MyST text, one page per environment id registered by ``track_env``.
+
+    The zone ids and the line ids alike: each page is its class docstring under the id's
+    title, with the keyword arguments the id pins.
 
     Returns:
         The pages of every Gymnasium id whose entry point lives in ``track_env``.
@@ -85,25 +84,6 @@ def env_pages() -> dict[str, str]:
             "",
         ]
         pages[env_id] = "\n".join(lines)
-    for module, name in PREVIEW_CLASSES:
-        cls = getattr(__import__(module, fromlist=[name]), name)
-        summary, _, body = (inspect.getdoc(cls) or "").partition("\n")
-        lines = [
-            f"# {name} (no id yet)",
-            "",
-            f"{summary.strip()}",
-            "",
-            "| | |",
-            "|---|---|",
-            f"| Class | `{module}.{name}` |",
-            f'| Make | `{name}(config={{...}}, numerics="fast")` (no Gymnasium id is registered '
-            "yet: an id promises fixed dynamics, and this environment's costs and limits are "
-            "still being calibrated) |",
-            "",
-            _docstring_markdown(body.strip()),
-            "",
-        ]
-        pages[name] = "\n".join(lines)
     return pages
 
 

@@ -4,13 +4,16 @@ Times do-nothing and random-action steps of ``TrackMaintenanceFast-v1`` and
 ``TrackMaintenance-v1`` (one process; a step is one half-year epoch of several settlement
 iterations), the fast id's throughput under ``SubprocVecEnv`` with 1 and 2 workers, and
 ``BatchedVecEnv`` against ``DummyVecEnv`` (fast, 2 envs in one process), and the line
-environment's steps per second (``TrackMaintenanceLineEnv`` on fast numerics, K sites per
-step; do-nothing and random actions over whole episodes, one process: ``line_steps_per_s``).
+environment's steps per second (``TrackMaintenanceLineFast-v2``, K sites per step; do-nothing
+and seeded random actions from a reset, one process: ``line_steps_per_s``).
 Medians over steps; compilation happens before timing.
 Also counts the static solves of a do-nothing step: of the track alone, and with the vehicle
 standing on it (the start of a pass).
 
     python scripts/benchmark_env.py --json
+    python scripts/benchmark_env.py --only-line --json --line-steps 20
+    python scripts/benchmark_env.py --only-line --json --line-steps 3 \
+        --line-id TrackMaintenanceLine-v2
 """
 
 from __future__ import annotations
@@ -20,14 +23,16 @@ import json
 import statistics
 import sys
 import time
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 import track_env  # noqa: F401  (registers the ids)
-from track_env.env.line import TrackMaintenanceLineEnv
 
 TARGET_FAST_S = 0.2
+LINE_ID = "TrackMaintenanceLineFast-v2"
+"""The line id timed by :func:`line_steps_per_s` (physics, fast numerics)."""
 TARGET_SPEEDUP = 25.0
 """The surrogate env's steps/s over the physics-fast env's, on the same 2 cores."""
 
@@ -52,30 +57,36 @@ def per_step(env_id: str, steps: int, seed: int, random_actions: bool) -> dict[s
     return {"median_s": statistics.median(times), "mean_s": statistics.fmean(times), "steps": steps}
 
 
-def line_steps_per_s(steps: int, seed: int = 0) -> dict[str, float]:
-    """Steps per second of the line env on fast numerics in one process (resets excluded).
+def line_steps_per_s(steps: int, seed: int = 0, env_id: str = LINE_ID) -> dict[str, Any]:
+    """Steps per second of a line id in one process (resets excluded), per policy.
 
-    ``steps`` steps from a reset (60 = one 30-year episode, whose first epochs hold most of
-    the settlement iterations), do-nothing and uniformly random actions.
+    ``steps`` steps from ``reset(seed=seed)`` (60 = one 30-year episode, whose first epochs
+    hold most of the settlement iterations; an episode that ends is reset and run on): the
+    do-nothing policy and uniformly random actions drawn from ``default_rng(seed)``. Each
+    policy reports its steps per second (``do_nothing``, ``random``) and its median seconds
+    per step (``do_nothing_median_s``, ``random_median_s``).
     """
-    out: dict[str, float] = {}
+    out: dict[str, Any] = {"env_id": env_id}
     for name, random_actions in (("do_nothing", False), ("random", True)):
-        env = TrackMaintenanceLineEnv(numerics="fast")
+        env = gym.make(env_id)
         env.reset(seed=seed)
         rng = np.random.default_rng(seed)
         nvec = env.action_space.nvec
-        seconds = 0.0
+        times = []
         for _ in range(steps):
             action = rng.integers(0, nvec) if random_actions else np.zeros_like(nvec)
             t0 = time.perf_counter()
             _, _, term, trunc, _ = env.step(action)
-            seconds += time.perf_counter() - t0
+            times.append(time.perf_counter() - t0)
             if term or trunc:
                 env.reset()
-        out[name] = steps / seconds
-        out["n_sites"] = env.n_sites
+        out[name] = steps / sum(times)
+        out[f"{name}_median_s"] = statistics.median(times)
+        out["n_sites"] = env.unwrapped.n_sites
+        out["numerics"] = env.unwrapped.numerics
         env.close()
     out["steps"] = steps
+    out["seed"] = seed
     return out
 
 
@@ -245,10 +256,12 @@ def main() -> None:
         "--line-steps", type=int, default=60, help="line steps per run (60 = one episode)"
     )
     parser.add_argument("--only-line", action="store_true", help="time only the line env")
+    parser.add_argument("--line-id", default=LINE_ID, help="the line id to time")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     if args.only_line:
-        json.dump({"line_steps_per_s": line_steps_per_s(args.line_steps)}, sys.stdout, indent=2)
+        line = line_steps_per_s(args.line_steps, env_id=args.line_id)
+        json.dump({"line_steps_per_s": line}, sys.stdout, indent=2)
         print()
         return
     speedup = {
@@ -275,7 +288,7 @@ def main() -> None:
         "v1_fast_batched_do_nothing_2_envs": batched_throughput(2, args.v1_steps, False),
         "v1_fast_batched_random_2_envs": batched_throughput(2, args.v1_steps, True),
         "target_fast_s_per_step": TARGET_FAST_S,
-        "line_steps_per_s": line_steps_per_s(args.line_steps),
+        "line_steps_per_s": line_steps_per_s(args.line_steps, env_id=args.line_id),
     }
     out.update(speedup)
     out["v1_fast_meets_target"] = out["v1_fast_do_nothing"]["median_s"] <= TARGET_FAST_S

@@ -17,7 +17,7 @@ from track_env.registration import register_envs
 if TYPE_CHECKING:
     from track_env.io.config_loader import load_config
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 __all__ = ["__version__", "load_config", "register_envs"]
 
