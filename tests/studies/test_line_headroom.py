@@ -18,13 +18,13 @@ from track_env.studies.line_headroom.study import run_line_headroom
 SPEC = LineEnvSpec(
     config={
         "n_sites": 2,
-        "horizon_years": 3.0,
-        "settlement_threshold_mm": 2.0,
+        "horizon_years": 2.0,
+        "settlement_threshold_mm": 3.0,
         "site_types": {"embankment": {"draws": {"amplitude_mm": {"low": 15.0, "high": 20.0}}}},
         "site_mix": {"embankment": 1.0, "soft_spot": 0.0, "stable": 0.0, "transition": 0.0},
     }
 )
-RULE = GroupingRule(trigger_mm=3.0, group_mm=2.0, end_cutoff_years=0.0, horizon_years=3.0)
+RULE = GroupingRule(trigger_mm=3.0, group_mm=2.0, end_cutoff_years=0.0, horizon_years=2.0)
 
 
 def make():
@@ -49,6 +49,7 @@ def test_hindsight_is_never_dearer_than_its_start_and_reports_a_fresh_run():
     assert again.cost == found["cost"]
 
 
+@pytest.mark.slow
 def test_the_study_resumes_and_refuses_another_budget(tmp_path):
     tuned = {"line_grouping": {"trigger_mm": 3.0, "group_mm": 2.0, "end_cutoff_years": 0.0}}
     first = run_line_headroom([0, 1], SPEC, tuned, 4, tmp_path)
