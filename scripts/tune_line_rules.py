@@ -35,6 +35,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", default="{}", help="JSON overrides of the line config")
     ap.add_argument("--numerics", default="fast", help="physics preset")
     ap.add_argument("--workers", type=int, default=1, help="processes")
+    ap.add_argument(
+        "--grid",
+        default="{}",
+        help="JSON: per rule, parameter values replacing the default grid's",
+    )
     ap.add_argument("--shuffle-seed", type=int, default=0, help="seed of the grids' shuffle")
     ap.add_argument("--out", required=True, help="output folder (resumed if it exists)")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -46,6 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     if not isinstance(config, dict):
         ap.error(f"--config {args.config!r}: must be a JSON object of config overrides")
     try:
+        grids = json.loads(args.grid)
+    except json.JSONDecodeError as exc:
+        ap.error(f"--grid {args.grid!r} is not JSON: {exc}")
+    if not isinstance(grids, dict) or not all(isinstance(g, dict) for g in grids.values()):
+        ap.error(f"--grid {args.grid!r}: must be a JSON object rule → {{parameter: [values]}}")
+    try:
         seeds = training_seeds(args.seeds, start=args.first_seed)
         summary = tune_line_rules(
             [k for k in args.rules.split(",") if k],
@@ -56,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             shuffle_seed=args.shuffle_seed,
             workers=args.workers,
             progress=None if args.json else _progress,
+            grids=grids,
         )
     except ValueError as exc:
         print(f"tune_line_rules: {exc}", file=sys.stderr)

@@ -242,6 +242,7 @@ def tune_line_rules(
     shuffle_seed: int = 0,
     workers: int = 1,
     progress: Callable[[int, int], Any] | None = None,
+    grids: Mapping[str, Mapping[str, Sequence[Any]]] | None = None,
 ) -> dict[str, Any]:
     """Run every rule's budget on the training seeds; write ``episodes.jsonl`` and ``tuned.json``.
 
@@ -254,6 +255,8 @@ def tune_line_rules(
         shuffle_seed: the seed of each grid's shuffle.
         workers: processes (1: this process).
         progress: called as ``progress(done_now, to_do)`` after every episode.
+        grids: per rule, parameter values replacing those of :data:`LINE_GRIDS` (e.g. widened
+            past the edge a first round's optimum sat on); the summary records the grids used.
 
     Returns:
         The summary written to ``tuned.json``.
@@ -271,7 +274,14 @@ def tune_line_rules(
     unknown = [k for k in kinds if k not in LINE_GRIDS]
     if unknown:
         raise ValueError(f"unknown line rule(s) {unknown}; tunable: {', '.join(LINE_GRIDS)}")
-    plans = [p for k in kinds for p in budget_plans(k, n_plans, shuffle_seed=shuffle_seed)]
+    extra = [k for k in (grids or {}) if k not in kinds]
+    if extra:
+        raise ValueError(f"grid(s) given for rule(s) not tuned: {extra}; tuned: {list(kinds)}")
+    # a given parameter's values replace the default grid's; the others stay
+    grids = {k: {**LINE_GRIDS[k], **dict((grids or {}).get(k, {}))} for k in kinds}
+    plans = [
+        p for k in kinds for p in budget_plans(k, n_plans, grid=grids[k], shuffle_seed=shuffle_seed)
+    ]
     # seed by seed: the plans of one seed share a process's memo of passes
     tasks = [(p, s, env_spec) for s in seeds for p in plans]
     out = Path(out_dir)
@@ -294,6 +304,7 @@ def tune_line_rules(
         "budget_per_rule": n_plans * len(seeds),
         "plans_per_rule": n_plans,
         "shuffle_seed": shuffle_seed,
+        "grids": {k: {n: list(v) for n, v in g.items()} for k, g in grids.items()},
         "rules": summarise(records),
     }
     (out / "tuned.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

@@ -61,3 +61,19 @@ def test_tuning_refuses_evaluation_seeds_a_short_budget_and_unknown_rules(tmp_pa
         tune_line_rules(["line_schedule"], [0, 1], 1, TINY, tmp_path)
     with pytest.raises(ValueError, match="unknown line rule"):
         tune_line_rules(["line_magic"], [0], 2, TINY, tmp_path)
+
+
+def test_a_given_grid_replaces_only_the_parameters_it_names(tmp_path):
+    grid = {"line_schedule": {"period_years": [7.0, 9.0]}}
+    summary = tune_line_rules(["line_schedule"], [0], 2, TINY, tmp_path, grids=grid)
+    used = summary["grids"]["line_schedule"]
+    assert used["period_years"] == [7.0, 9.0] and used["n_worst"] == [1, 2, 3, 4, 6]
+    periods = {
+        json.loads(x)["params"]["period_years"]
+        for x in (tmp_path / "episodes.jsonl").read_text().splitlines()
+    }
+    assert periods <= {7.0, 9.0}
+    with pytest.raises(ValueError, match="not tuned"):
+        tune_line_rules(
+            ["line_schedule"], [0], 2, TINY, tmp_path / "b", grids={"line_practice": {}}
+        )
