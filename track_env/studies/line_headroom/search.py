@@ -11,12 +11,15 @@ charged what the env makes of it. Inspections are never planned (knowing the epi
 survey tells nothing).
 
 Local search, first improvement, from a start plan (a tuned rule's treatments on that
-episode): every neighbour of the current plan is run in turn and the first cheaper one is
-taken, until none is cheaper or the declared budget of episodes is spent. Neighbours of a
-treatment: left out; moved by :data:`SHIFTS` epochs; moved onto the nearest other possession
-before and after it (one closure cost instead of two); its recipe changed. Added
-treatments: before each speed restriction of the current plan's episode, the restricted site
-treated one and two epochs earlier (grout-lift + re-shim), or at the possession before it.
+episode): the neighbours of the current plan are run in turn and the first cheaper one is
+taken, until none is cheaper or the declared budget of episodes is spent. Neighbours, by
+kind and in this order: a treatment left out; its recipe changed; moved onto the nearest
+other possession before or after it (one closure cost instead of two); moved by
+:data:`SHIFTS` epochs; and, before each speed restriction of the current plan's episode, the
+restricted site treated one or two epochs earlier (grout-lift + re-shim) or at the
+possession before it. A move that did not pay is not tried again on later plans unless a
+move at its site has been taken since ("don't look" marks), so the budget spreads over the
+whole episode instead of re-trying the first treatments after every improvement.
 The search is bounded by its budget, so its cost is an upper bound on the episode's best
 plan and its saving over a rule a lower bound on what knowing the episode is worth.
 
@@ -166,26 +169,46 @@ def _normal(plan: list[Treatment]) -> tuple[Treatment, ...]:
     return tuple(sorted((e, s, r) for (e, s), r in seen.items()))
 
 
+Move = tuple[str, int, int, int]
+"""A move's identity: ``(kind, epoch, site, argument)`` of the treatment it changes."""
+
+
 def _neighbours(
     plan: tuple[Treatment, ...], run: LineRun, n_epochs: int
-) -> Iterator[tuple[str, tuple[Treatment, ...]]]:
-    """Neighbouring plans, in the order tried (see the module docstring)."""
-    epochs = sorted({e for e, _, _ in plan})
-    for i, (epoch, site, recipe) in enumerate(plan):
-        rest = plan[:i] + plan[i + 1 :]
-        taken = {(e, s) for e, s, _ in rest}
-        yield f"drop {epoch}:{site}", rest
+) -> Iterator[tuple[Move, str, tuple[Treatment, ...]]]:
+    """Neighbouring plans, by kind of move: drops, recipes, joins, shifts, then pre-emptions.
 
-        before = [e for e in epochs if e < epoch]
-        after = [e for e in epochs if e > epoch]
-        targets = [("shift", epoch + shift) for shift in SHIFTS]
-        targets += [("join", e) for e in (before[-1:] + after[:1])]
-        for tag, to in targets:
-            if 0 <= to < n_epochs and (to, site) not in taken and to != epoch:
-                yield f"{tag} {epoch}:{site}→{to}", _normal([*rest, (to, site, recipe)])
+    The kinds come in the order of what they usually save: a treatment that is not worth its
+    cost, a cheaper recipe, one closure instead of two, a better time, an avoided restriction.
+    """
+    epochs = sorted({e for e, _, _ in plan})
+    others = [(i, t, plan[:i] + plan[i + 1 :]) for i, t in enumerate(plan)]
+    for _, (epoch, site, _), rest in others:
+        yield ("drop", epoch, site, 0), f"drop {epoch}:{site}", rest
+    for _, (epoch, site, recipe), rest in others:
         for other in RECIPES_TRIED:
             if other != recipe:
-                yield f"recipe {epoch}:{site}={int(other)}", _normal([*rest, (epoch, site, other)])
+                yield (
+                    ("recipe", epoch, site, int(other)),
+                    f"recipe {epoch}:{site}={int(other)}",
+                    _normal([*rest, (epoch, site, int(other))]),
+                )
+    for kind in ("join", "shift"):
+        for _, (epoch, site, recipe), rest in others:
+            taken = {(e, s) for e, s, _ in rest}
+            if kind == "join":
+                before = [e for e in epochs if e < epoch]
+                after = [e for e in epochs if e > epoch]
+                targets = before[-1:] + after[:1]
+            else:
+                targets = [epoch + shift for shift in SHIFTS]
+            for to in targets:
+                if 0 <= to < n_epochs and (to, site) not in taken and to != epoch:
+                    yield (
+                        (kind, epoch, site, to),
+                        f"{kind} {epoch}:{site}→{to}",
+                        _normal([*rest, (to, site, recipe)]),
+                    )
     # restrictions of the current episode: pre-empt each spell's start
     steps, n_sites = run.restricted.shape
     taken = {(e, s) for e, s, _ in plan}
@@ -196,11 +219,14 @@ def _neighbours(
             if run.restricted[t, site] and (t == 0 or not run.restricted[t - 1, site])
         ]
         for t in spells:
-            candidates = [t - 1, t - 2] + [e for e in epochs if e < t][-1:]
-            for to in candidates:
+            for to in [t - 1, t - 2] + [e for e in epochs if e < t][-1:]:
                 if 0 <= to and (to, site) not in taken:
                     add = (to, site, int(Recipe.LIFT_RESHIM))
-                    yield f"pre-empt {site}@{t}→{to}", _normal([*plan, add])
+                    yield (
+                        ("pre-empt", t, site, to),
+                        f"pre-empt {site}@{t}→{to}",
+                        _normal([*plan, add]),
+                    )
 
 
 def line_hindsight_search(
@@ -238,11 +264,12 @@ def line_hindsight_search(
     best = _normal(best_run.treated)  # what the env did (deferred requests dropped)
     start_cost = best_run.cost
     episodes, moves, tried = 1, [], {best}
+    failed: set[Move] = set()  # "don't look" marks: moves that did not pay, skipped later
     exhausted = False
     while episodes < budget:
         improved = False
-        for label, plan in _neighbours(best, best_run, n_epochs):
-            if plan in tried:
+        for move, label, plan in _neighbours(best, best_run, n_epochs):
+            if plan in tried or move in failed:
                 continue
             tried.add(plan)
             run = run_open_loop(make_env(), seed, list(plan))
@@ -253,7 +280,10 @@ def line_hindsight_search(
                 moves.append({"move": label, "cost": run.cost})
                 best, best_run, improved = _normal(run.treated), run, True
                 tried.add(best)
+                # the changed site's moves may pay now; the other sites' marks stay
+                failed = {m for m in failed if m[2] != move[2]}
                 break
+            failed.add(move)
             if episodes >= budget:
                 break
         if not improved:
