@@ -330,7 +330,9 @@ class TrackSystem:
                 layer=layer is not None,
                 layer_constants=kernel.NO_LAYER if layer is None else tuple(layer),
                 linear_gap=self.config.numerics.subgrade_contact == "linear_gap",
-                spring_factor=np.zeros(0) if factor is None else np.ascontiguousarray(factor),
+                # a writable copy: numba types a read-only array apart, and a second
+                # signature of the kernel would compile (seconds) for profiled systems
+                spring_factor=np.zeros(0) if factor is None else np.array(factor, dtype=np.float64),
             ),
             contact=kernel.Contact(
                 hertz_g15=float(m.hertz_g) ** 1.5,
