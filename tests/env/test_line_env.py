@@ -3,8 +3,6 @@ do-nothing equivalence with standalone long-term runs, resources, restriction an
 
 from __future__ import annotations
 
-import copy
-import pickle
 import warnings
 
 import gymnasium as gym
@@ -129,24 +127,8 @@ def test_both_checkers_pass_without_warnings():
             sb3_check(env, warn=True)
 
 
-def test_same_seed_and_actions_give_identical_episodes():
-    actions = [NOTHING, [2, Recipe.LIFT_RESHIM, Recipe.RESHIM]]
-    a = rollout(make(), 7, actions)
-    b = rollout(make(), 7, actions)
-    assert_same(a, b)
-    c = rollout(make(), 8, actions[:1])
-    assert not np.array_equal(c[0][0]["measured"], a[0][0]["measured"])
-
-
-def test_deepcopy_and_pickle_step_bit_for_bit():
-    env = make()
-    env.reset(seed=3)
-    env.step(NOTHING)
-    clones = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
-    act = [2, Recipe.GROUT, Recipe.LIFT_RESHIM]
-    ref = env.step(act)
-    for clone in clones:
-        assert_same(clone.step(act), ref)
+# Determinism (same seed and actions) and deepcopy / pickle stepping bit for bit are gated on
+# the registered ids, which build this class (tests/env/test_line_ids.py).
 
 
 @pytest.mark.slow
