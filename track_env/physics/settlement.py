@@ -26,6 +26,7 @@ this is exactly the single-shot formula.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -91,11 +92,32 @@ def _corner(x: np.ndarray, y: np.ndarray, z: float) -> np.ndarray:
     return np.sign(x) * np.sign(y) * val
 
 
+_INFLUENCE_CACHE: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_INFLUENCE_CACHE_SIZE = 64  # matrices kept: a few layouts × their depth slices
+
+
 def rectangle_influence(x: np.ndarray, width: float, length: float, z: float) -> np.ndarray:
     """Influence matrix A[k, j]: σ_z at depth z under point k (track centreline) per unit p_j.
 
     Spring j loads the rectangle [x_j − d/2, x_j + d/2] × [−B/2, B/2] with pressure p_j.
+    The matrix depends on the geometry alone, and every reset of an environment builds the
+    same ones again, so the last few are kept (read-only, exactly the values computed).
     """
+    x = np.ascontiguousarray(x, dtype=float)
+    key = (x.shape, x.tobytes(), float(width), float(length), float(z))
+    hit = _INFLUENCE_CACHE.get(key)
+    if hit is not None:
+        _INFLUENCE_CACHE.move_to_end(key)
+        return hit
+    out = _rectangle_influence(x, width, length, z)
+    out.flags.writeable = False
+    _INFLUENCE_CACHE[key] = out
+    while len(_INFLUENCE_CACHE) > _INFLUENCE_CACHE_SIZE:
+        _INFLUENCE_CACHE.popitem(last=False)
+    return out
+
+
+def _rectangle_influence(x: np.ndarray, width: float, length: float, z: float) -> np.ndarray:
     dx = x[None, :] - x[:, None]
     x1, x2 = dx - length / 2, dx + length / 2
     y = width / 2
