@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import track_env  # noqa: F401  (importing registers the ids)
+from tests.env.test_line_env import assert_same, rollout
 from track_env.env.line import TrackMaintenanceLineEnv
 from track_env.env.line_config import load_line_config
 from track_env.env.site import Recipe
@@ -55,28 +56,6 @@ def make(env_id: str = FAST, config: dict | None = None, **kwargs) -> TrackMaint
     """The id's env on a short line, unwrapped (the id sets no wrapper that steps differently)."""
     env = gym.make(env_id, config=SHORT if config is None else config, **kwargs)
     return env.unwrapped
-
-
-def rollout(env: TrackMaintenanceLineEnv, seed: int, actions: list) -> list:
-    out = [env.reset(seed=seed)]
-    out.extend(env.step(a) for a in actions)
-    return out
-
-
-def assert_same(a, b) -> None:
-    """Equal nested results, arrays bit for bit."""
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            assert_same(a[k], b[k])
-    elif isinstance(a, list | tuple):
-        assert len(a) == len(b)
-        for x, y in zip(a, b, strict=True):
-            assert_same(x, y)
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b)
-    else:
-        assert a == b or (a != a and b != b)  # NaN == NaN here
 
 
 # --- registration ------------------------------------------------------------------------

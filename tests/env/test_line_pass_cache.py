@@ -6,6 +6,7 @@ import copy
 
 import numpy as np
 
+from tests.env.test_line_env import assert_same as _same
 from track_env.env.line import TrackMaintenanceLineEnv
 from track_env.physics.pass_cache import PassCache
 
@@ -22,21 +23,6 @@ def _episode(env: TrackMaintenanceLineEnv, seed: int, actions) -> list:
     for a in actions:
         out.append(env.step(a))
     return out
-
-
-def _same(a, b) -> None:
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            _same(a[k], b[k])
-    elif isinstance(a, list | tuple):
-        assert len(a) == len(b)
-        for x, y in zip(a, b, strict=True):
-            _same(x, y)
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b)
-    else:
-        assert a == b
 
 
 def test_cached_episodes_equal_plain_ones_and_a_replay_runs_no_pass():
