@@ -186,7 +186,8 @@ def test_run_passes_rejects_a_batch_with_the_wrong_count():
 @pytest.mark.parametrize(
     ("mode", "steps"),
     [
-        ("flat", STEPS),
+        # whole episodes with auto-resets: the slow lane (the fast lane checks one batched
+        # call per round and the step generators below)
         pytest.param("flat", 10, marks=pytest.mark.slow),
         pytest.param("dict", 3, marks=pytest.mark.slow),
     ],

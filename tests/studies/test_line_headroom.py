@@ -31,18 +31,14 @@ def make():
     return SPEC.make(process_pass_cache())
 
 
-def test_a_rules_treatments_replayed_open_loop_cost_what_the_rule_cost():
+def test_a_rules_treatments_replayed_cost_what_the_rule_cost_and_hindsight_improves_on_them():
     run = run_policy(make(), 2, RULE)
     assert run.treated, "the rule should treat on this line (a trough of 15–20 mm)"
     replay = run_open_loop(make(), 2, run.treated)
     assert replay.cost == run.cost and replay.treated == run.treated
-
-
-def test_hindsight_is_never_dearer_than_its_start_and_reports_a_fresh_run():
-    start = run_policy(make(), 2, RULE)
-    found = line_hindsight_search(make, 2, start.treated, budget=12)
-    assert found["start_cost"] == start.cost
-    assert found["cost"] <= start.cost
+    found = line_hindsight_search(make, 2, run.treated, budget=12)
+    assert found["start_cost"] == run.cost
+    assert found["cost"] <= run.cost
     assert found["cost"] == found["search_cost"]  # the plan re-run from a fresh env
     assert 1 <= found["episodes"] <= 12
     again = run_open_loop(make(), 2, [tuple(t) for t in found["plan"]])

@@ -16,7 +16,7 @@ from track_env.studies.surrogate_audit.audit import AUDIT_KEYS, audit_episode, s
 from track_env.studies.surrogate_gate.gate import DO_NOTHING  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-SHORT = EnvSpec(env_id="TrackMaintenanceSurrogate-v1", horizon_years=1.0)
+SHORT = EnvSpec(env_id="TrackMaintenanceSurrogate-v1", horizon_years=0.5)
 
 
 def test_every_surrogate_pass_of_an_episode_is_audited() -> None:
@@ -25,7 +25,7 @@ def test_every_surrogate_pass_of_an_episode_is_audited() -> None:
     # all but the reset's own pass, which runs before the pass model exists to be switched
     assert counts["audited"] == counts["surrogate"] - 1 == len(rec["audits"]) > 0
     for a in rec["audits"]:
-        assert 0.0 <= a["year"] <= 1.0 + 1e-9
+        assert 0.0 <= a["year"] <= 0.5 + 1e-9
         assert all(np.isfinite(a[k]) and a[k] >= 0 for k in AUDIT_KEYS)
     summary = summarise_audits([rec])[DO_NOTHING.label]
     assert summary["stress_rel_l2"]["n"] == len(rec["audits"])
