@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from agents.seeds import training_seeds
-from agents.tuning.line import LineEnvSpec
+from agents.tuning.line import LineEnvSpec, json_object
 from track_env.studies.line_headroom.study import run_line_headroom
 
 
@@ -48,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
     try:
-        config = json.loads(args.config)
-    except json.JSONDecodeError as exc:
-        ap.error(f"--config {args.config!r} is not JSON: {exc}")
+        config = json_object(args.config, "--config", "config overrides")
+    except ValueError as exc:
+        ap.error(str(exc))
     spec = LineEnvSpec(config=config, numerics=args.numerics)
     try:
         tuned = _tuned(args.tuned, spec)

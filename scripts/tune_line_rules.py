@@ -22,7 +22,7 @@ import json
 import sys
 
 from agents.seeds import training_seeds
-from agents.tuning.line import LINE_GRIDS, LineEnvSpec, tune_line_rules
+from agents.tuning.line import LINE_GRIDS, LineEnvSpec, json_object, tune_line_rules
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,16 +45,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
     args = ap.parse_args(argv)
     try:
-        config = json.loads(args.config)
-    except json.JSONDecodeError as exc:
-        ap.error(f"--config {args.config!r} is not JSON: {exc}")
-    if not isinstance(config, dict):
-        ap.error(f"--config {args.config!r}: must be a JSON object of config overrides")
-    try:
-        grids = json.loads(args.grid)
-    except json.JSONDecodeError as exc:
-        ap.error(f"--grid {args.grid!r} is not JSON: {exc}")
-    if not isinstance(grids, dict) or not all(isinstance(g, dict) for g in grids.values()):
+        config = json_object(args.config, "--config", "config overrides")
+        grids = json_object(args.grid, "--grid", "rule → {parameter: [values]}")
+    except ValueError as exc:
+        ap.error(str(exc))
+    if not all(isinstance(g, dict) for g in grids.values()):
         ap.error(f"--grid {args.grid!r}: must be a JSON object rule → {{parameter: [values]}}")
     try:
         seeds = training_seeds(args.seeds, start=args.first_seed)

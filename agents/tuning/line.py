@@ -42,6 +42,7 @@ __all__ = [
     "LineEnvSpec",
     "LinePlan",
     "budget_plans",
+    "json_object",
     "process_pass_cache",
     "run_line_episode",
     "summarise",
@@ -148,6 +149,21 @@ def budget_plans(
     combos = [c for c in combos if _valid(kind, c)]
     random.Random(shuffle_seed).shuffle(combos)
     return [LinePlan(kind, c) for c in combos[:n_plans]]
+
+
+def json_object(text: str, flag: str, meaning: str) -> dict[str, Any]:
+    """A command-line JSON object (``--config``, ``--grid``), parsed.
+
+    Raises:
+        ValueError: not JSON, or not an object, naming the flag, the text and what it means.
+    """
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{flag} {text!r} is not JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"{flag} {text!r}: must be a JSON object of {meaning}")
+    return value
 
 
 _PROCESS_CACHE: PassCache | None = None
